@@ -1,9 +1,11 @@
 //! The simulated microscope scene (DESIGN.md "The simulated rig"): the MAM dish of seed 001
 //! Fig. 4–5 with specimens (Fig. 1a, 1c) and impurities in dish µm, and the renderer that turns a
-//! view of it into the frames a stereo-microscope camera would grab (Fig. 7).
+//! view of it into the frames a stereo-microscope camera would grab (Fig. 7); [`imd`] is seed
+//! 000's optical table with ArUco markers, context cameras and the sample holder.
 
 pub mod camera_model;
 pub mod dataset;
+pub mod imd;
 pub mod impurity;
 pub mod render;
 pub mod scene;

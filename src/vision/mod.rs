@@ -2,9 +2,11 @@
 //! images out), so the UI's step windows, the headless replay and the tests call the same code.
 //!
 //! - [`zebrafish`]: embryo centre and larval yolk centre, seed 001 eq. 1–11 and Fig. 1–2.
+//! - [`pose`]: stage pose from ArUco markers, seed 000 III-A eq. 1–3.
 //! - [`error`]: [`VisionError`], the one error type of the vision pipelines.
 
 pub mod error;
+pub mod pose;
 pub mod zebrafish;
 
 pub use error::VisionError;

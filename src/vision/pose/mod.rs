@@ -1,0 +1,8 @@
+//! Stage pose from context cameras (seed 000 III-A): ArUco detection, per-camera PnP (the
+//! baseline), bundle adjustment (eq. 2–3) and the constant-velocity Kalman filter (eq. 1).
+
+pub mod aruco;
+pub mod rig;
+
+pub use aruco::{MarkerDetector, MarkerObservation};
+pub use rig::{CameraIntrinsics, PoseRig, StageMarker, StaticMarker};
