@@ -85,6 +85,11 @@ pub trait Manipulator: Send {
         let _ = cancel;
         Ok(())
     }
+    /// True while a move begun by [`Manipulator::start_move_to_um`] is still running, so a
+    /// caller can watch the cameras during the move (seed 000 III-A). Default: never moving.
+    fn is_moving(&mut self) -> Result<bool, DeviceError> {
+        Ok(false)
+    }
     /// Halt all motion at once.
     fn halt(&mut self) -> Result<(), DeviceError>;
 }

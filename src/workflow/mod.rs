@@ -4,6 +4,7 @@
 pub mod batch;
 pub mod calibration;
 pub mod frames;
+pub mod imd;
 pub mod manual;
 pub mod metrics;
 pub mod points;

@@ -113,6 +113,17 @@ impl<const N: usize> Segment<N> {
         std::array::from_fn(|i| self.axes[i].position_at(self.since_start_s(i, t)))
     }
 
+    /// Velocities in µm/s at rig time `t` (0 before an axis starts and after it ends).
+    pub fn velocity_at(&self, t: Duration) -> [f64; N] {
+        std::array::from_fn(|i| {
+            if t < self.t0[i] {
+                0.0
+            } else {
+                self.axes[i].velocity_at(self.since_start_s(i, t))
+            }
+        })
+    }
+
     /// Seconds from axis `i`'s start to rig time `t` (0 before the start).
     fn since_start_s(&self, i: usize, t: Duration) -> f64 {
         t.saturating_sub(self.t0[i]).as_secs_f64()

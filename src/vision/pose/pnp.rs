@@ -1,0 +1,68 @@
+//! The baseline of seed 000 IV-A: Perspective-n-Point from one camera's ArUco detections. A
+//! camera's pose comes from the static markers it sees (their corners are coplanar: IPPE), and
+//! each stage marker's pose from its own four corners (IPPE_SQUARE); the stage origin is the
+//! mean of what the stage markers say.
+
+use super::aruco::MarkerObservation;
+use super::geometry::{CameraPose, solve_pnp};
+use super::rig::{CameraIntrinsics, PoseRig, marker_corners_local_mm};
+use crate::vision::error::VisionError;
+use nalgebra::{Point2, Point3, Vector3};
+use opencv::calib3d;
+
+/// The camera's `camera_from_table` pose from the static markers seen in one frame, or `None`
+/// when it sees none.
+pub fn camera_pose_from_static(
+    rig: &PoseRig,
+    camera: &CameraIntrinsics,
+    markers: &[MarkerObservation],
+) -> Result<Option<CameraPose>, VisionError> {
+    let mut object: Vec<Point3<f64>> = Vec::new();
+    let mut image: Vec<Point2<f64>> = Vec::new();
+    for m in markers {
+        if let Some(s) = rig.static_marker(m.id) {
+            object.extend(s.corners_table_mm());
+            image.extend(m.corners_px);
+        }
+    }
+    if object.is_empty() {
+        return Ok(None);
+    }
+    solve_pnp(camera, &object, &image, calib3d::SOLVEPNP_IPPE)
+}
+
+/// Number of static markers among `markers`.
+pub fn static_markers_seen(rig: &PoseRig, markers: &[MarkerObservation]) -> usize {
+    markers
+        .iter()
+        .filter(|m| rig.static_marker(m.id).is_some())
+        .count()
+}
+
+/// The stage origin in the table frame (mm) from one frame by per-marker PnP, the camera at
+/// `pose`; `None` when no stage marker was seen.
+pub fn stage_origin_pnp(
+    rig: &PoseRig,
+    camera: &CameraIntrinsics,
+    pose: &CameraPose,
+    markers: &[MarkerObservation],
+) -> Result<Option<Vector3<f64>>, VisionError> {
+    let table_from_camera = pose.camera_from_table().inverse();
+    let mut sum = Vector3::zeros();
+    let mut n = 0.0;
+    for m in markers {
+        let Some(s) = rig.stage_marker(m.id) else {
+            continue;
+        };
+        let local = marker_corners_local_mm(s.side_mm).map(Point3::from);
+        let Some(marker_in_camera) =
+            solve_pnp(camera, &local, &m.corners_px, calib3d::SOLVEPNP_IPPE_SQUARE)?
+        else {
+            continue;
+        };
+        let centre = table_from_camera * Point3::from(marker_in_camera.tvec);
+        sum += centre.coords - Vector3::from(s.offset_mm);
+        n += 1.0;
+    }
+    Ok((n > 0.0).then(|| sum / n))
+}
