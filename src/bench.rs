@@ -14,6 +14,8 @@ use std::path::Path;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
+pub mod pose;
+
 /// Which benchmark to run.
 #[derive(clap::Subcommand, Debug, Clone)]
 pub enum BenchCommand {
@@ -33,6 +35,16 @@ pub enum BenchCommand {
         #[arg(long, default_value_t = 1)]
         seed: u64,
     },
+    /// The trajectory experiment of seed 000 IV-A on the simulated IMD rig: per-axis error and
+    /// cross-axis jitter of the PnP baseline and of KF + BA.
+    Pose {
+        /// Steps of 0.924 µm per axis.
+        #[arg(long, default_value_t = 5000)]
+        steps: u32,
+        /// Seed of the cameras' sensor noise.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+    },
 }
 
 /// Run a benchmark and print its figures.
@@ -40,6 +52,7 @@ pub fn run(which: BenchCommand) -> anyhow::Result<()> {
     match which {
         BenchCommand::Ui { frames } => bench_ui(frames),
         BenchCommand::Batch { layout, seed } => bench_batch(&resolve_shipped(&layout), seed),
+        BenchCommand::Pose { steps, seed } => pose::run(steps, seed),
     }
 }
 

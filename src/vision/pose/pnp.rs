@@ -39,30 +39,48 @@ pub fn static_markers_seen(rig: &PoseRig, markers: &[MarkerObservation]) -> usiz
         .count()
 }
 
-/// The stage origin in the table frame (mm) from one frame by per-marker PnP, the camera at
-/// `pose`; `None` when no stage marker was seen.
+/// The stage origin in the table frame (mm) from one frame by PnP of the stage markers it
+/// shows, taken together as one rigid target (their corners relative to the stage origin are
+/// known from the rig file), the camera at `pose`; `None` when no stage marker was seen.
 pub fn stage_origin_pnp(
     rig: &PoseRig,
     camera: &CameraIntrinsics,
     pose: &CameraPose,
     markers: &[MarkerObservation],
 ) -> Result<Option<Vector3<f64>>, VisionError> {
-    let table_from_camera = pose.camera_from_table().inverse();
-    let mut sum = Vector3::zeros();
-    let mut n = 0.0;
+    let mut object: Vec<Point3<f64>> = Vec::new();
+    let mut image: Vec<Point2<f64>> = Vec::new();
     for m in markers {
-        let Some(s) = rig.stage_marker(m.id) else {
-            continue;
-        };
-        let local = marker_corners_local_mm(s.side_mm).map(Point3::from);
-        let Some(marker_in_camera) =
-            solve_pnp(camera, &local, &m.corners_px, calib3d::SOLVEPNP_IPPE_SQUARE)?
-        else {
-            continue;
-        };
-        let centre = table_from_camera * Point3::from(marker_in_camera.tvec);
-        sum += centre.coords - Vector3::from(s.offset_mm);
-        n += 1.0;
+        if let Some(s) = rig.stage_marker(m.id) {
+            object.extend(s.corners_table_mm(&Vector3::zeros()));
+            image.extend(m.corners_px);
+        }
     }
-    Ok((n > 0.0).then(|| sum / n))
+    if object.is_empty() {
+        return Ok(None);
+    }
+    let coplanar = object.iter().all(|p| (p.z - object[0].z).abs() < 1e-9);
+    let flags = match (object.len(), coplanar) {
+        (4, _) => calib3d::SOLVEPNP_IPPE_SQUARE,
+        (_, true) => calib3d::SOLVEPNP_IPPE,
+        (_, false) => calib3d::SOLVEPNP_SQPNP,
+    };
+    if flags == calib3d::SOLVEPNP_IPPE_SQUARE {
+        let side = (object[1] - object[0]).norm();
+        let centre = object.iter().map(|p| p.coords).sum::<Vector3<f64>>() / 4.0;
+        object = marker_corners_local_mm(side).map(Point3::from).to_vec();
+        let Some(marker) = solve_pnp(camera, &object, &image, flags)? else {
+            return Ok(None);
+        };
+        let table_from_camera = pose.camera_from_table().inverse();
+        let at = table_from_camera * Point3::from(marker.tvec);
+        return Ok(Some(at.coords - centre));
+    }
+    let Some(stage_in_camera) = solve_pnp(camera, &object, &image, flags)? else {
+        return Ok(None);
+    };
+    let table_from_camera = pose.camera_from_table().inverse();
+    Ok(Some(
+        (table_from_camera * Point3::from(stage_in_camera.tvec)).coords,
+    ))
 }
