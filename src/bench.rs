@@ -44,6 +44,9 @@ pub enum BenchCommand {
         /// Seed of the cameras' sensor noise.
         #[arg(long, default_value_t = 1)]
         seed: u64,
+        /// Also write every frame here, with `rig.toml`, for `replay --pipeline pose`.
+        #[arg(long)]
+        record: Option<std::path::PathBuf>,
     },
 }
 
@@ -52,7 +55,11 @@ pub fn run(which: BenchCommand) -> anyhow::Result<()> {
     match which {
         BenchCommand::Ui { frames } => bench_ui(frames),
         BenchCommand::Batch { layout, seed } => bench_batch(&resolve_shipped(&layout), seed),
-        BenchCommand::Pose { steps, seed } => pose::run(steps, seed),
+        BenchCommand::Pose {
+            steps,
+            seed,
+            record,
+        } => pose::run(steps, seed, record.as_deref()),
     }
 }
 

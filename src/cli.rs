@@ -150,6 +150,8 @@ pub struct BatchArgs {
 pub enum Pipeline {
     /// Zebrafish yolk / embryo centre (seed 001 Fig. 1).
     Yolk,
+    /// Stage pose from context cameras: PnP, bundle adjustment, Kalman filter (seed 000 III-A).
+    Pose,
 }
 
 /// Options of `replay`.
@@ -158,9 +160,12 @@ pub struct ReplayArgs {
     /// Which pipeline to run.
     #[arg(long, value_enum)]
     pub pipeline: Pipeline,
-    /// Folder of images (png, jpg, tif, bmp).
+    /// Folder of images (png, jpg, tif, bmp); for `pose`, one folder per camera name.
     #[arg(long)]
     pub input: PathBuf,
+    /// Pose rig file (TOML; cameras, dictionary, markers); required for `pose`.
+    #[arg(long)]
+    pub rig: Option<PathBuf>,
     /// Output file, one JSON object per line.
     #[arg(long)]
     pub out: PathBuf,
@@ -243,7 +248,9 @@ impl GuiArgs {
 }
 
 fn run_replay(args: &ReplayArgs) -> anyhow::Result<()> {
-    let Pipeline::Yolk = args.pipeline;
+    if let Pipeline::Pose = args.pipeline {
+        return run_replay_pose(args);
+    }
     let params = match &args.config {
         Some(path) => crate::vision::zebrafish::YolkParams::load(path)?,
         None => crate::vision::zebrafish::YolkParams::default(),
@@ -264,6 +271,22 @@ fn run_replay(args: &ReplayArgs) -> anyhow::Result<()> {
     bar.finish_and_clear();
     let summary = crate::replay::yolk::summarize(&records);
     println!("{summary}");
+    Ok(())
+}
+
+fn run_replay_pose(args: &ReplayArgs) -> anyhow::Result<()> {
+    let Some(rig) = &args.rig else {
+        anyhow::bail!("replay --pipeline pose needs --rig FILE (the pose rig file)");
+    };
+    let bar = indicatif::ProgressBar::new(0).with_style(indicatif::ProgressStyle::with_template(
+        "{bar:40} {pos}/{len} frames, {eta} left",
+    )?);
+    let summary = crate::replay::pose::replay_pose(rig, &args.input, &args.out, |done, total| {
+        bar.set_length(total as u64);
+        bar.set_position(done as u64);
+    })?;
+    bar.finish_and_clear();
+    print!("{summary}");
     Ok(())
 }
 

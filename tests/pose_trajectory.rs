@@ -2,12 +2,14 @@
 //! must beat the PnP baseline, with at least a 40 % cut of the per-axis error against the best
 //! single camera's PnP and cross-axis jitter within 1.5 % of the travel.
 
-use microinject::bench::pose::simulated_trajectory;
+use microinject::sim::imd::experiment::simulated_trajectory;
+use microinject::tasks::Cancel;
 use microinject::workflow::imd::trajectory_stats::score_trajectory;
 
 #[test]
 fn kf_ba_beats_pnp_on_the_seed_trajectory() {
-    let record = simulated_trajectory(5000, 1).expect("trajectory runs on the simulated rig");
+    let record = simulated_trajectory(5000, 1, None, &Cancel::never(), &mut |_, _| {})
+        .expect("trajectory runs on the simulated rig");
     let scores = score_trajectory(&record);
     println!("{scores}");
     assert!(scores.frames > 1500, "{} frames scored", scores.frames);

@@ -44,6 +44,8 @@ pub struct FrameReport {
     pub unknown_ids: Vec<i32>,
     /// The fused estimate, once the pipeline has started.
     pub estimate: Option<PoseEstimate>,
+    /// This frame's camera pose after the frame (bundle-adjusted), once known.
+    pub camera_pose: Option<CameraPose>,
 }
 
 /// Longest wait for every camera before starting with those that saw the static markers.
@@ -151,6 +153,7 @@ impl PosePipeline {
                     markers,
                     unknown_ids,
                     estimate: None,
+                    camera_pose: None,
                 });
             }
             true
@@ -166,10 +169,12 @@ impl PosePipeline {
                 pnp_mm,
                 fused,
             });
+        let camera_pose = self.ba_pose[camera];
         Ok(FrameReport {
             markers,
             unknown_ids,
             estimate,
+            camera_pose,
         })
     }
 

@@ -6,7 +6,7 @@
 //! mounting angle), and every move after that is closed-loop on the estimate. If the stage
 //! markers are lost for longer than the timeout, the stage is halted at once and the task stops.
 
-use super::context::ContextCameras;
+use super::context::{ContextCameras, ContextFrame};
 use crate::devices::{DeviceError, Manipulator, MoveSpeed};
 use crate::tasks::Cancel;
 use crate::vision::VisionError;
@@ -107,7 +107,7 @@ struct Aligner<'a> {
     pipeline: PosePipeline,
     settings: &'a AlignmentSettings,
     cancel: &'a Cancel,
-    on_frame: &'a mut dyn FnMut(usize, &FrameReport),
+    on_frame: &'a mut dyn FnMut(&ContextFrame, &FrameReport),
     start_s: Option<f64>,
     last_s: f64,
 }
@@ -123,7 +123,7 @@ impl Aligner<'_> {
             let start = *self.start_s.get_or_insert(t);
             self.last_s = t;
             let report = self.pipeline.process_frame(frame.camera, t, &frame.image)?;
-            (self.on_frame)(frame.camera, &report);
+            (self.on_frame)(&frame, &report);
             let last = self.pipeline.last_fused_s();
             let (lost_s, allowed) = match last {
                 Some(l) => (t - l, self.settings.marker_timeout_s),
@@ -176,7 +176,7 @@ pub fn align_stage(
     cameras: &mut dyn ContextCameras,
     settings: &AlignmentSettings,
     cancel: &Cancel,
-    on_frame: &mut dyn FnMut(usize, &FrameReport),
+    on_frame: &mut dyn FnMut(&ContextFrame, &FrameReport),
 ) -> Result<AlignmentOutcome, AlignmentError> {
     let pipeline = PosePipeline::new(cameras.pose_rig().clone(), KalmanTuning::default())?;
     let mut a = Aligner {

@@ -1,0 +1,332 @@
+//! The IMD rig behind the UI's IMD window (seed 000 Fig. 1): a task board whose worker owns the
+//! simulated IMD rig and runs Stage alignment and Autofocus as queued tasks that obey Stop. The
+//! worker sends what the window draws: context frames with their marker overlays (downscaled,
+//! at most a few per second per camera), the fused stage estimate, stereoscope frames and each
+//! focus sample S(z).
+
+use crate::devices::{Camera, DeviceError};
+use crate::runtime::grabber::mat_to_color_image;
+use crate::sim::imd::ImdScene;
+use crate::sim::imd::experiment::simulated_trajectory;
+use crate::sim::imd::rig::SimImdRig;
+use crate::tasks::{Event, Handler, Repaint, TaskBoard, TaskContext, TaskError, TaskLabel};
+use crate::vision::pose::geometry::{CameraPose, project};
+use crate::vision::pose::pipeline::{FrameReport, PoseEstimate, PosePipeline};
+use crate::vision::pose::{MarkerObservation, PoseRig};
+use crate::workflow::imd::autofocus::{AutofocusOutcome, AutofocusSettings, autofocus};
+use crate::workflow::imd::context::{ContextCameras, ContextFrame};
+use crate::workflow::imd::stage_alignment::{
+    AlignmentError, AlignmentOutcome, AlignmentSettings, align_stage,
+};
+use crate::workflow::imd::trajectory::{TrajectoryError, TrajectoryRecord};
+use crate::workflow::imd::trajectory_stats::{TrajectoryScores, score_trajectory};
+use crossbeam_channel::Receiver;
+use nalgebra::{Point2, Point3, Vector3};
+use opencv::core::{Mat, Size};
+use opencv::imgproc;
+use opencv::prelude::*;
+use std::sync::{Arc, Mutex};
+
+/// What the IMD window can ask of the rig.
+#[derive(Clone, Debug, PartialEq)]
+pub enum ImdTask {
+    /// Coarse positioning from the context cameras (seed 000 III-A).
+    StageAlignment(AlignmentSettings),
+    /// Autofocus on the stereoscope (seed 000 III-B).
+    Autofocus(AutofocusSettings),
+    /// One frame from every camera, to show the rig as it is.
+    RefreshViews,
+    /// The trajectory experiment of seed 000 IV-A on a separate simulated table in virtual
+    /// rig time (Fig. 6), with this many steps per axis.
+    Trajectory {
+        /// Steps of 0.924 µm per axis.
+        steps: u32,
+    },
+}
+
+impl TaskLabel for ImdTask {
+    fn label(&self) -> String {
+        match self {
+            ImdTask::StageAlignment(_) => "Stage alignment".into(),
+            ImdTask::Autofocus(s) => format!("Autofocus ({:?})", s.method),
+            ImdTask::RefreshViews => "Refresh IMD views".into(),
+            ImdTask::Trajectory { steps } => {
+                format!("Trajectory experiment ({steps} steps per axis)")
+            }
+        }
+    }
+}
+
+/// One marker as drawn over a context view: outline, id, and its axes when the camera's pose is
+/// known (origin, x end, y end, z end; 25 mm long), all in the shown image's px.
+#[derive(Clone, Debug, PartialEq)]
+pub struct MarkerOverlay {
+    /// ArUco id.
+    pub id: i32,
+    /// Corners in px of the shown image.
+    pub corners: [[f32; 2]; 4],
+    /// Axes in px of the shown image.
+    pub axes: Option<[[f32; 2]; 4]>,
+}
+
+/// What the IMD worker reports.
+#[derive(Clone, Debug)]
+pub enum ImdEvent {
+    /// A context camera's frame (downscaled for display) and its markers.
+    ContextFrame {
+        /// Camera index in the pose rig.
+        camera: usize,
+        /// The image to show.
+        image: Arc<egui::ColorImage>,
+        /// Markers in the shown image's px.
+        markers: Vec<MarkerOverlay>,
+    },
+    /// The fused stage estimate after a frame.
+    Estimate(PoseEstimate),
+    /// A stereoscope frame.
+    StereoFrame(Arc<egui::ColorImage>),
+    /// One autofocus sample: stage z (µm) and focus score S(z) (eq. 4).
+    FocusSample {
+        /// Stage z, µm.
+        z_um: f64,
+        /// S(z).
+        score: f64,
+    },
+    /// Stage alignment ended.
+    Aligned(AlignmentOutcome),
+    /// Autofocus ended.
+    Focused(AutofocusOutcome),
+    /// The trajectory experiment ended: its recording and both pipelines' scores.
+    Trajectory(Arc<TrajectoryRecord>, TrajectoryScores),
+}
+
+/// Widest image sent to the window, px.
+const SHOWN_WIDTH: i32 = 640;
+/// Shortest interval between two frames of one context camera sent to the window, s.
+const SHOWN_INTERVAL_S: f64 = 0.2;
+
+/// The running IMD rig: its task board and the events it sends.
+pub struct ImdRigHandle {
+    /// Where the window submits tasks and presses Stop.
+    pub board: TaskBoard<ImdTask, ImdEvent>,
+    /// The worker's events, drained by the window each frame.
+    pub events: Receiver<Event<ImdEvent>>,
+    /// The pose rig the pipeline is told (camera names for the views).
+    pub pose_rig: PoseRig,
+}
+
+impl ImdRigHandle {
+    /// Start the simulated IMD rig on the wall clock with the default table.
+    pub fn start_simulated(noise_seed: u64, repaint: Option<Repaint>) -> Result<Self, DeviceError> {
+        let rig = SimImdRig::real_time(ImdScene::default(), noise_seed)?;
+        Ok(Self::start(rig, repaint))
+    }
+
+    /// Start the worker that owns `rig`.
+    pub fn start(rig: SimImdRig, repaint: Option<Repaint>) -> Self {
+        let pose_rig = rig.world.scene().rig.clone();
+        let rig = Arc::new(Mutex::new(rig));
+        let handler: Handler<ImdTask, ImdEvent> = Arc::new(move |task, ctx| {
+            let mut rig = rig.lock().unwrap_or_else(|p| p.into_inner());
+            run_task(&mut rig, task, ctx)
+        });
+        let (board, events) = TaskBoard::new(1, handler, repaint);
+        Self {
+            board,
+            events,
+            pose_rig,
+        }
+    }
+}
+
+fn device_error(e: DeviceError) -> TaskError {
+    match e {
+        DeviceError::Cancelled { .. } => TaskError::Cancelled,
+        other => TaskError::failed(other),
+    }
+}
+
+fn run_task(
+    rig: &mut SimImdRig,
+    task: &ImdTask,
+    ctx: &TaskContext<ImdEvent>,
+) -> Result<(), TaskError> {
+    match task {
+        ImdTask::StageAlignment(settings) => {
+            let pose_rig = rig.world.scene().rig.clone();
+            let mut shown = Shown::new(pose_rig.cameras.len());
+            let SimImdRig { stage, context, .. } = rig;
+            let result = align_stage(
+                stage,
+                context,
+                settings,
+                ctx.cancel(),
+                &mut |frame, report| {
+                    shown.send(ctx, &pose_rig, frame, report);
+                },
+            );
+            match result {
+                Ok(outcome) => {
+                    ctx.send(ImdEvent::Aligned(outcome));
+                    send_stereo_frame(rig, ctx)
+                }
+                Err(AlignmentError::Device(e)) => Err(device_error(e)),
+                Err(e) => Err(TaskError::failed(e)),
+            }
+        }
+        ImdTask::Autofocus(settings) => {
+            let SimImdRig {
+                stage, stereoscope, ..
+            } = rig;
+            let mut on_sample =
+                |z_um: f64, score: f64| ctx.send(ImdEvent::FocusSample { z_um, score });
+            let outcome = autofocus(stage, stereoscope, settings, ctx.cancel(), &mut on_sample)
+                .map_err(|e| {
+                    if ctx.cancel().is_cancelled() {
+                        TaskError::Cancelled
+                    } else {
+                        TaskError::failed(e)
+                    }
+                })?;
+            ctx.send(ImdEvent::Focused(outcome));
+            send_stereo_frame(rig, ctx)
+        }
+        ImdTask::Trajectory { steps } => {
+            let mut progress =
+                |leg: usize, legs: usize| ctx.progress(format!("leg {leg} of {legs}"));
+            let record = simulated_trajectory(*steps, 1, None, ctx.cancel(), &mut progress)
+                .map_err(|e| match e {
+                    TrajectoryError::Device(d) => device_error(d),
+                    other => TaskError::failed(other),
+                })?;
+            let scores = score_trajectory(&record);
+            ctx.send(ImdEvent::Trajectory(Arc::new(record), scores));
+            Ok(())
+        }
+        ImdTask::RefreshViews => {
+            let pose_rig = rig.world.scene().rig.clone();
+            let mut pipeline = PosePipeline::new(pose_rig.clone(), Default::default())
+                .map_err(TaskError::failed)?;
+            let mut shown = Shown::new(pose_rig.cameras.len());
+            let mut seen = vec![false; pose_rig.cameras.len()];
+            while seen.iter().any(|s| !s) {
+                let frame = rig.context.next_frame(ctx.cancel()).map_err(device_error)?;
+                let report = pipeline
+                    .process_frame(frame.camera, frame.t_s, &frame.image)
+                    .map_err(TaskError::failed)?;
+                if !seen[frame.camera] {
+                    shown.send(ctx, &pose_rig, &frame, &report);
+                    seen[frame.camera] = true;
+                }
+            }
+            send_stereo_frame(rig, ctx)
+        }
+    }
+}
+
+fn send_stereo_frame(rig: &mut SimImdRig, ctx: &TaskContext<ImdEvent>) -> Result<(), TaskError> {
+    let frame = rig.stereoscope.grab().map_err(device_error)?;
+    let small = shrink(&frame.image).map_err(TaskError::Failed)?;
+    let image = mat_to_color_image(&small.0).map_err(TaskError::Failed)?;
+    ctx.send(ImdEvent::StereoFrame(Arc::new(image)));
+    Ok(())
+}
+
+/// The image scaled to at most [`SHOWN_WIDTH`] wide, and the scale applied.
+fn shrink(image: &Mat) -> Result<(Mat, f64), String> {
+    let scale = (f64::from(SHOWN_WIDTH) / f64::from(image.cols().max(1))).min(1.0);
+    if scale >= 1.0 {
+        return Ok((image.clone(), 1.0));
+    }
+    let mut small = Mat::default();
+    let size = Size::new(
+        (f64::from(image.cols()) * scale) as i32,
+        (f64::from(image.rows()) * scale) as i32,
+    );
+    imgproc::resize(image, &mut small, size, 0.0, 0.0, imgproc::INTER_AREA)
+        .map_err(|e| e.to_string())?;
+    Ok((small, scale))
+}
+
+/// Throttles what goes to the window.
+struct Shown {
+    last_s: Vec<f64>,
+}
+
+impl Shown {
+    fn new(cameras: usize) -> Self {
+        Self {
+            last_s: vec![f64::NEG_INFINITY; cameras],
+        }
+    }
+
+    /// The estimate always; the frame only every [`SHOWN_INTERVAL_S`] per camera.
+    fn send(
+        &mut self,
+        ctx: &TaskContext<ImdEvent>,
+        rig: &PoseRig,
+        frame: &ContextFrame,
+        report: &FrameReport,
+    ) {
+        if let Some(e) = &report.estimate {
+            ctx.send(ImdEvent::Estimate(e.clone()));
+        }
+        let camera = frame.camera;
+        if frame.t_s - self.last_s[camera] < SHOWN_INTERVAL_S {
+            return;
+        }
+        self.last_s[camera] = frame.t_s;
+        let Ok((small, scale)) = shrink(&frame.image) else {
+            return;
+        };
+        let Ok(color) = mat_to_color_image(&small) else {
+            return;
+        };
+        let stage = report.estimate.as_ref().map(|e| e.stage_mm);
+        let pose = report.camera_pose.as_ref();
+        let markers = report
+            .markers
+            .iter()
+            .map(|m| overlay(rig, camera, m, pose, stage, scale))
+            .collect();
+        ctx.send(ImdEvent::ContextFrame {
+            camera,
+            image: Arc::new(color),
+            markers,
+        });
+    }
+}
+
+/// The overlay of marker `m`; axes at the marker's table centre (static) or at the estimated
+/// stage position plus its offset (stage markers).
+fn overlay(
+    rig: &PoseRig,
+    camera: usize,
+    m: &MarkerObservation,
+    pose: Option<&CameraPose>,
+    stage_mm: Option<Vector3<f64>>,
+    scale: f64,
+) -> MarkerOverlay {
+    let px = |p: &Point2<f64>| [(p.x * scale) as f32, (p.y * scale) as f32];
+    let centre = match (rig.static_marker(m.id), rig.stage_marker(m.id)) {
+        (Some(s), _) => Some(Vector3::new(s.centre_mm[0], s.centre_mm[1], 0.0)),
+        (None, Some(s)) => stage_mm.map(|o| o + Vector3::from(s.offset_mm)),
+        (None, None) => None,
+    };
+    let axes = pose.zip(centre).and_then(|(pose, c)| {
+        let pts = [
+            c,
+            c + Vector3::x() * 25.0,
+            c + Vector3::y() * 25.0,
+            c + Vector3::z() * 25.0,
+        ]
+        .map(Point3::from);
+        let img = project(&rig.cameras[camera], pose, &pts).ok()?;
+        Some([px(&img[0]), px(&img[1]), px(&img[2]), px(&img[3])])
+    });
+    MarkerOverlay {
+        id: m.id,
+        corners: m.corners_px.each_ref().map(px),
+        axes,
+    }
+}
