@@ -14,6 +14,7 @@ use std::path::Path;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
+pub mod imd;
 pub mod pose;
 
 /// Which benchmark to run.
@@ -48,6 +49,16 @@ pub enum BenchCommand {
         #[arg(long)]
         record: Option<std::path::PathBuf>,
     },
+    /// Stage alignment and autofocus of seed 000 (Table I) on the simulated IMD rig from random
+    /// placements: rig time per stage and the true errors.
+    Imd {
+        /// Random placements per focus method.
+        #[arg(long, default_value_t = 10)]
+        trials: usize,
+        /// Seed of the placements.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+    },
 }
 
 /// Run a benchmark and print its figures.
@@ -60,6 +71,7 @@ pub fn run(which: BenchCommand) -> anyhow::Result<()> {
             seed,
             record,
         } => pose::run(steps, seed, record.as_deref()),
+        BenchCommand::Imd { trials, seed } => imd::run(trials, seed),
     }
 }
 

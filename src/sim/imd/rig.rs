@@ -13,6 +13,10 @@ use std::sync::Arc;
 
 const STEREOSCOPE: &str = "stereoscope camera (simulated)";
 
+/// Frame rate of the simulated stereoscope camera: a grab waits for the next frame boundary, as a
+/// live camera's newest frame after a move does.
+pub const STEREOSCOPE_FPS: f64 = 15.0;
+
 /// The stereoscope camera: renders the holder where the stage has it at the rig clock's now.
 pub struct SimStereoscopeCamera {
     world: Arc<ImdWorld>,
@@ -39,6 +43,10 @@ impl Camera for SimStereoscopeCamera {
     }
 
     fn grab(&mut self) -> Result<Frame, DeviceError> {
+        let now_s = self.world.clock().now().as_secs_f64();
+        let next_s = ((now_s * STEREOSCOPE_FPS).floor() + 1.0) / STEREOSCOPE_FPS;
+        let until = std::time::Duration::from_secs_f64(next_s);
+        self.world.wait_until(until, &crate::tasks::Cancel::never());
         let now = self.world.clock().now();
         let centre = self.world.stage_origin_mm_at(now);
         self.frames += 1;
