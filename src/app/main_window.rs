@@ -5,6 +5,7 @@
 use super::command::Command;
 use super::data_display::{DataDisplay, DataSnapshot};
 use super::function_buttons::{ButtonState, FunctionButtons};
+use super::imd_window::ImdWindow;
 use super::image_display::{ImageDisplay, ViewSource};
 use super::login_dialog::LoginDialog;
 use super::parameters::Parameters;
@@ -67,6 +68,8 @@ pub struct MicroinjectApp {
     pub(super) image: ImageDisplay,
     pub(super) status: RunningStatus,
     pub(super) help_open: bool,
+    /// The IMD workflow window; its rig starts when it is first opened.
+    pub(super) imd: ImdWindow,
     pub(super) repaint: Arc<OnceLock<egui::Context>>,
     pub(super) background: (Sender<Background>, Receiver<Background>),
     /// The BGR image in the large view (live frame, snap or picture), for recognition.
@@ -179,6 +182,7 @@ impl MicroinjectApp {
             image,
             status,
             help_open: false,
+            imd: ImdWindow::default(),
             repaint,
             background: crossbeam_channel::unbounded(),
             displayed_bgr: None,
@@ -233,6 +237,11 @@ impl MicroinjectApp {
         &self.vision_params.params
     }
 
+    /// The IMD workflow window.
+    pub fn imd(&self) -> &ImdWindow {
+        &self.imd
+    }
+
     /// Draw one frame.
     pub fn ui(&mut self, ui: &mut egui::Ui) {
         let started = Instant::now();
@@ -258,6 +267,7 @@ impl MicroinjectApp {
         egui::Window::new("Help")
             .open(&mut self.help_open)
             .show(&ctx, super::help::help_ui);
+        self.imd.ui(&ctx, self.session.is_some());
         for command in commands {
             self.execute(command, &ctx);
         }
@@ -301,6 +311,7 @@ impl MicroinjectApp {
             image,
             status,
             session,
+            imd,
             ..
         } = self;
         egui::Panel::top("region1_function_buttons").show(ui, |ui| {
@@ -310,6 +321,7 @@ impl MicroinjectApp {
                     Some(s) => ui.label(format!("logged in: {}", s.user)),
                     None => ui.weak("not logged in"),
                 };
+                ui.toggle_value(&mut imd.open, "IMD workflow");
             });
             buttons.ui(ui, &state, commands);
         });

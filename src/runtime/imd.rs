@@ -10,14 +10,17 @@ use crate::sim::imd::ImdScene;
 use crate::sim::imd::experiment::simulated_trajectory;
 use crate::sim::imd::rig::SimImdRig;
 use crate::tasks::{Event, Handler, Repaint, TaskBoard, TaskContext, TaskError, TaskLabel};
+use crate::vision::holder_edge::HolderEdge;
 use crate::vision::pose::geometry::{CameraPose, project};
 use crate::vision::pose::pipeline::{FrameReport, PoseEstimate, PosePipeline};
 use crate::vision::pose::{MarkerObservation, PoseRig};
 use crate::workflow::imd::autofocus::{AutofocusOutcome, AutofocusSettings, autofocus};
 use crate::workflow::imd::context::{ContextCameras, ContextFrame};
-use crate::workflow::imd::stage_alignment::{
-    AlignmentError, AlignmentOutcome, AlignmentSettings, align_stage,
+use crate::workflow::imd::fine_alignment::{
+    FineAlignmentError, FineAlignmentOutcome, StageAlignmentError, StageAlignmentSettings,
+    align_and_centre,
 };
+use crate::workflow::imd::stage_alignment::{AlignmentError, AlignmentOutcome, AlignmentSettings};
 use crate::workflow::imd::trajectory::{TrajectoryError, TrajectoryRecord};
 use crate::workflow::imd::trajectory_stats::{TrajectoryScores, score_trajectory};
 use crossbeam_channel::Receiver;
@@ -92,8 +95,10 @@ pub enum ImdEvent {
         /// S(z).
         score: f64,
     },
-    /// Stage alignment ended.
+    /// Coarse positioning ended.
     Aligned(AlignmentOutcome),
+    /// Fine alignment ended: the holder rim is in the middle of the stereoscope view.
+    Centred(FineAlignmentOutcome),
     /// Autofocus ended.
     Focused(AutofocusOutcome),
     /// The trajectory experiment ended: its recording and both pipelines' scores.
@@ -152,25 +157,42 @@ fn run_task(
     ctx: &TaskContext<ImdEvent>,
 ) -> Result<(), TaskError> {
     match task {
-        ImdTask::StageAlignment(settings) => {
+        ImdTask::StageAlignment(coarse) => {
             let pose_rig = rig.world.scene().rig.clone();
             let mut shown = Shown::new(pose_rig.cameras.len());
-            let SimImdRig { stage, context, .. } = rig;
-            let result = align_stage(
+            let settings = StageAlignmentSettings {
+                coarse: coarse.clone(),
+                ..Default::default()
+            };
+            let SimImdRig {
                 stage,
                 context,
-                settings,
+                stereoscope,
+                ..
+            } = rig;
+            let mut on_frame = |frame: &ContextFrame, report: &FrameReport| {
+                shown.send(ctx, &pose_rig, frame, report)
+            };
+            let mut on_stereo = |image: &Mat, _: Option<&HolderEdge>| send_stereo_image(image, ctx);
+            let result = align_and_centre(
+                stage,
+                context,
+                stereoscope,
+                &settings,
                 ctx.cancel(),
-                &mut |frame, report| {
-                    shown.send(ctx, &pose_rig, frame, report);
-                },
+                &mut on_frame,
+                &mut on_stereo,
             );
             match result {
                 Ok(outcome) => {
-                    ctx.send(ImdEvent::Aligned(outcome));
-                    send_stereo_frame(rig, ctx)
+                    ctx.send(ImdEvent::Aligned(outcome.coarse));
+                    ctx.send(ImdEvent::Centred(outcome.fine));
+                    Ok(())
                 }
-                Err(AlignmentError::Device(e)) => Err(device_error(e)),
+                Err(StageAlignmentError::Coarse(AlignmentError::Device(e)))
+                | Err(StageAlignmentError::Fine(FineAlignmentError::Device(e))) => {
+                    Err(device_error(e))
+                }
                 Err(e) => Err(TaskError::failed(e)),
             }
         }
@@ -226,10 +248,18 @@ fn run_task(
 
 fn send_stereo_frame(rig: &mut SimImdRig, ctx: &TaskContext<ImdEvent>) -> Result<(), TaskError> {
     let frame = rig.stereoscope.grab().map_err(device_error)?;
-    let small = shrink(&frame.image).map_err(TaskError::Failed)?;
-    let image = mat_to_color_image(&small.0).map_err(TaskError::Failed)?;
-    ctx.send(ImdEvent::StereoFrame(Arc::new(image)));
+    send_stereo_image(&frame.image, ctx);
     Ok(())
+}
+
+/// Send a stereoscope frame to the window (a frame that cannot be converted is not shown).
+fn send_stereo_image(image: &Mat, ctx: &TaskContext<ImdEvent>) {
+    if let Some(color) = shrink(image)
+        .ok()
+        .and_then(|(small, _)| mat_to_color_image(&small).ok())
+    {
+        ctx.send(ImdEvent::StereoFrame(Arc::new(color)));
+    }
 }
 
 /// The image scaled to at most [`SHOWN_WIDTH`] wide, and the scale applied.

@@ -3,6 +3,7 @@
 
 pub mod auto_run;
 pub mod grabber;
+pub mod imd;
 pub mod sim_rig;
 pub mod vision;
 

@@ -3,9 +3,13 @@
 //!
 //! - [`zebrafish`]: embryo centre and larval yolk centre, seed 001 eq. 1–11 and Fig. 1–2.
 //! - [`pose`]: stage pose from ArUco markers, seed 000 III-A eq. 1–3.
+//! - [`focus`]: autofocus score (seed 000 III-B eq. 4) and searches along the optical axis.
+//! - [`holder_edge`]: the sample holder's rim in the stereoscope image, seed 000 III-C.
 //! - [`error`]: [`VisionError`], the one error type of the vision pipelines.
 
 pub mod error;
+pub mod focus;
+pub mod holder_edge;
 pub mod pose;
 pub mod zebrafish;
 

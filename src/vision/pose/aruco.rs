@@ -1,6 +1,7 @@
 //! ArUco marker detection with sub-pixel corner refinement (seed 000 III-A "Sensing
 //! configuration"; issue 6 item 2), on OpenCV 4.6's contrib `aruco` module.
 
+use super::edge_refine::{GrayView, refine_corners};
 use crate::vision::error::{CvContext, VisionError};
 use nalgebra::Point2;
 use opencv::core::{Mat, Ptr, Vector};
@@ -82,17 +83,16 @@ pub struct MarkerDetector {
 }
 
 impl MarkerDetector {
-    /// A detector for the dictionary called `dictionary`, refining corners to sub-pixel
-    /// (`CORNER_REFINE_SUBPIX`, 5 px window, 0.01 px).
+    /// A detector for the dictionary called `dictionary`. OpenCV finds the markers (no corner
+    /// refinement of its own); the corners are then refined to sub-pixel on the markers' outer
+    /// edges ([`super::edge_refine`]), which stays accurate on small markers where a corner
+    /// window would reach the inner bits.
     pub fn new(dictionary: &str) -> Result<Self, VisionError> {
         const OP: &str = "ArUco detector parameters";
         let dictionary = dictionary_by_name(dictionary)?;
         let mut parameters = aruco::DetectorParameters::create().op(OP)?;
         parameters
-            .set_corner_refinement_method(aruco::CornerRefineMethod::CORNER_REFINE_SUBPIX as i32);
-        parameters.set_corner_refinement_win_size(5);
-        parameters.set_corner_refinement_min_accuracy(0.01);
-        parameters.set_corner_refinement_max_iterations(50);
+            .set_corner_refinement_method(aruco::CornerRefineMethod::CORNER_REFINE_NONE as i32);
         Ok(Self {
             dictionary,
             parameters,
@@ -127,16 +127,29 @@ impl MarkerDetector {
             &mut rejected,
         )
         .op(OP)?;
+        let gray = if gray.is_continuous() {
+            gray
+        } else {
+            gray.try_clone().op(OP)?
+        };
+        let view = GrayView {
+            data: gray.data_bytes().op(OP)?,
+            width: gray.cols() as usize,
+            height: gray.rows() as usize,
+        };
         let mut found: Vec<MarkerObservation> = ids
             .iter()
             .zip(corners.iter())
             .filter(|(_, c)| c.len() == 4)
             .map(|(id, c)| MarkerObservation {
                 id,
-                corners_px: std::array::from_fn(|k| {
-                    let p = c.get(k).unwrap_or_default();
-                    Point2::new(f64::from(p.x), f64::from(p.y))
-                }),
+                corners_px: refine_corners(
+                    &view,
+                    std::array::from_fn(|k| {
+                        let p = c.get(k).unwrap_or_default();
+                        Point2::new(f64::from(p.x), f64::from(p.y))
+                    }),
+                ),
             })
             .collect();
         found.sort_by_key(|m| m.id);

@@ -3,6 +3,7 @@
 
 pub mod aruco;
 pub mod bundle;
+pub mod edge_refine;
 pub mod geometry;
 pub mod kalman;
 pub mod pipeline;

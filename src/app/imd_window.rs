@@ -1,0 +1,550 @@
+//! The IMD workflow window (seed 000 Fig. 1, issue 6 item 7): the three context views and the
+//! stereoscope with marker overlays, the fused stage estimate, the alignment outcome (III-A), the
+//! live focus curve (III-B), the trajectory experiment (IV-A, Fig. 6), and the buttons that queue
+//! those tasks on the IMD rig's board. The rig starts when the window is first opened; the window
+//! drains its events every frame and never waits on it.
+
+use super::imd_plots::{FocusCurve, LastPnp, TrajectoryPlot, alignment_ui, estimate_ui};
+use super::imd_views::ImdViews;
+use crate::runtime::imd::{ImdEvent, ImdRigHandle, ImdTask};
+use crate::tasks::{Event, LogLevel, TaskId, TaskLabel};
+use crate::vision::pose::pipeline::PoseEstimate;
+use crate::workflow::imd::autofocus::{AutofocusSettings, FocusMethod};
+use crate::workflow::imd::fine_alignment::FineAlignmentOutcome;
+use crate::workflow::imd::stage_alignment::{AlignmentOutcome, AlignmentSettings};
+use egui::{Color32, DragValue, Ui};
+use std::collections::VecDeque;
+use std::sync::Arc;
+use std::time::Duration;
+
+/// The window's title (the top bar's button is "IMD workflow").
+pub const TITLE: &str = "IMD workflow (seed 000 Fig. 1)";
+/// The autofocus methods offered, with their names in the selector.
+const METHODS: [(FocusMethod, &str); 2] = [
+    (FocusMethod::Ternary, "ternary search"),
+    (FocusMethod::ScanParabola, "scan + parabola"),
+];
+/// Log lines kept.
+const LOG_LINES: usize = 200;
+/// Task statuses kept.
+const TASKS_KEPT: usize = 30;
+
+/// Which of the window's tasks a status is about.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum TaskKind {
+    /// Stage alignment (III-A).
+    StageAlignment,
+    /// Autofocus (III-B).
+    Autofocus,
+    /// One frame from every camera.
+    RefreshViews,
+    /// The trajectory experiment (IV-A).
+    Trajectory,
+}
+
+impl From<&ImdTask> for TaskKind {
+    fn from(task: &ImdTask) -> Self {
+        match task {
+            ImdTask::StageAlignment(_) => TaskKind::StageAlignment,
+            ImdTask::Autofocus(_) => TaskKind::Autofocus,
+            ImdTask::RefreshViews => TaskKind::RefreshViews,
+            ImdTask::Trajectory { .. } => TaskKind::Trajectory,
+        }
+    }
+}
+
+/// Where a task is.
+#[derive(Clone, Debug, PartialEq)]
+pub enum TaskState {
+    /// Waiting in the queue.
+    Queued,
+    /// Running.
+    Running,
+    /// Completed.
+    Finished,
+    /// Failed, with the error text.
+    Failed(String),
+    /// Stop cancelled it.
+    Cancelled,
+}
+
+/// One task submitted from the window.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TaskStatus {
+    /// The board's id.
+    pub id: TaskId,
+    /// Which task.
+    pub kind: TaskKind,
+    /// The board's label.
+    pub label: String,
+    /// Where it is.
+    pub state: TaskState,
+    /// Its newest progress message.
+    pub progress: Option<String>,
+}
+
+/// What a button asked for, run at the end of the frame.
+enum Command {
+    Submit(ImdTask),
+    Stop,
+}
+
+/// The IMD workflow window's state.
+pub struct ImdWindow {
+    /// Whether the window is shown.
+    pub open: bool,
+    noise_seed: u64,
+    rig: Option<ImdRigHandle>,
+    start_error: Option<String>,
+    views: ImdViews,
+    estimate: Option<PoseEstimate>,
+    last_pnp: Option<LastPnp>,
+    alignment: Option<AlignmentOutcome>,
+    centred: Option<FineAlignmentOutcome>,
+    focus: FocusCurve,
+    trajectory: TrajectoryPlot,
+    method: FocusMethod,
+    steps: u32,
+    tasks: VecDeque<TaskStatus>,
+    log: VecDeque<(LogLevel, String)>,
+}
+
+impl Default for ImdWindow {
+    fn default() -> Self {
+        Self {
+            open: false,
+            noise_seed: 1,
+            rig: None,
+            start_error: None,
+            views: ImdViews::new([]),
+            estimate: None,
+            last_pnp: None,
+            alignment: None,
+            centred: None,
+            focus: FocusCurve::default(),
+            trajectory: TrajectoryPlot::default(),
+            method: AutofocusSettings::default().method,
+            steps: 1000,
+            tasks: VecDeque::new(),
+            log: VecDeque::new(),
+        }
+    }
+}
+
+impl ImdWindow {
+    /// True once the IMD rig has started.
+    pub fn rig_started(&self) -> bool {
+        self.rig.is_some()
+    }
+
+    /// Why the IMD rig could not start, if it could not.
+    pub fn start_error(&self) -> Option<&str> {
+        self.start_error.as_deref()
+    }
+
+    /// The context and stereoscope views.
+    pub fn views(&self) -> &ImdViews {
+        &self.views
+    }
+
+    /// The newest fused stage estimate.
+    pub fn estimate(&self) -> Option<&PoseEstimate> {
+        self.estimate.as_ref()
+    }
+
+    /// The newest PnP value.
+    pub fn last_pnp(&self) -> Option<&LastPnp> {
+        self.last_pnp.as_ref()
+    }
+
+    /// The outcome of the last stage alignment (cleared when a new one starts).
+    pub fn alignment(&self) -> Option<&AlignmentOutcome> {
+        self.alignment.as_ref()
+    }
+
+    /// The focus curve of the newest autofocus.
+    pub fn focus(&self) -> &FocusCurve {
+        &self.focus
+    }
+
+    /// The trajectory experiment shown.
+    pub fn trajectory(&self) -> &TrajectoryPlot {
+        &self.trajectory
+    }
+
+    /// The tasks submitted, oldest first (the newest few are kept).
+    pub fn tasks(&self) -> impl Iterator<Item = &TaskStatus> {
+        self.tasks.iter()
+    }
+
+    /// The log lines, oldest first.
+    pub fn log(&self) -> impl Iterator<Item = &(LogLevel, String)> {
+        self.log.iter()
+    }
+
+    /// True while a task waits or runs.
+    pub fn busy(&self) -> bool {
+        self.tasks
+            .iter()
+            .any(|t| matches!(t.state, TaskState::Queued | TaskState::Running))
+    }
+
+    /// Drain the rig's events, then draw the window when open. Starts the rig on first open.
+    /// `logged_in` enables the tasks that move the stage.
+    pub fn ui(&mut self, ctx: &egui::Context, logged_in: bool) {
+        if self.open && self.rig.is_none() && self.start_error.is_none() {
+            self.start_rig(ctx);
+        }
+        self.drain_events();
+        if !self.open {
+            return;
+        }
+        let mut open = true;
+        let mut commands = Vec::new();
+        egui::Window::new(TITLE)
+            .open(&mut open)
+            .default_size([1480.0, 900.0])
+            .show(ctx, |ui| self.contents_ui(ui, logged_in, &mut commands));
+        self.open = open;
+        for command in commands {
+            self.execute(command);
+        }
+        if self.busy() {
+            ctx.request_repaint_after(Duration::from_millis(50));
+        }
+    }
+
+    fn start_rig(&mut self, ctx: &egui::Context) {
+        let wake = ctx.clone();
+        match ImdRigHandle::start_simulated(
+            self.noise_seed,
+            Some(Arc::new(move || wake.request_repaint())),
+        ) {
+            Ok(rig) => {
+                self.views = ImdViews::new(rig.pose_rig.cameras.iter().map(|c| c.name.clone()));
+                self.push_log(
+                    LogLevel::Info,
+                    "IMD rig started (simulated, wall clock)".into(),
+                );
+                self.rig = Some(rig);
+            }
+            Err(e) => {
+                let e = format!("The IMD rig could not start: {e}");
+                self.push_log(LogLevel::Error, e.clone());
+                self.start_error = Some(e);
+            }
+        }
+    }
+
+    fn execute(&mut self, command: Command) {
+        let Some(rig) = &self.rig else { return };
+        match command {
+            Command::Submit(task) => {
+                let kind = TaskKind::from(&task);
+                let label = task.label();
+                let id = rig.board.submit(task);
+                self.tasks.push_back(TaskStatus {
+                    id,
+                    kind,
+                    label,
+                    state: TaskState::Queued,
+                    progress: None,
+                });
+                while self.tasks.len() > TASKS_KEPT {
+                    self.tasks.pop_front();
+                }
+            }
+            Command::Stop => {
+                rig.board.stop();
+                self.push_log(LogLevel::Info, "Stop pressed".into());
+            }
+        }
+    }
+
+    fn drain_events(&mut self) {
+        let Some(rig) = &self.rig else { return };
+        let events: Vec<Event<ImdEvent>> = rig.events.try_iter().collect();
+        for event in events {
+            self.handle(event);
+        }
+    }
+
+    fn handle(&mut self, event: Event<ImdEvent>) {
+        match event {
+            Event::Queued { .. } => {}
+            Event::Started { id, .. } => {
+                if let Some(kind) = self.set_state(id, TaskState::Running) {
+                    match kind {
+                        TaskKind::Autofocus => self.focus.clear(),
+                        TaskKind::StageAlignment => {
+                            self.alignment = None;
+                            self.centred = None;
+                        }
+                        TaskKind::RefreshViews | TaskKind::Trajectory => {}
+                    }
+                }
+            }
+            Event::Progress { id, message } => {
+                if let Some(t) = self.tasks.iter_mut().find(|t| t.id == id) {
+                    t.progress = Some(message);
+                }
+            }
+            Event::Finished { id, .. } => {
+                self.set_state(id, TaskState::Finished);
+            }
+            Event::Failed { id, error, .. } => {
+                self.set_state(id, TaskState::Failed(error));
+            }
+            Event::Cancelled { id, .. } => {
+                self.set_state(id, TaskState::Cancelled);
+            }
+            Event::Log { level, message } => self.push_log(level, message),
+            Event::Data(data) => self.data(data),
+        }
+    }
+
+    /// Move task `id` to `state`, log it, and say which task it was.
+    fn set_state(&mut self, id: TaskId, state: TaskState) -> Option<TaskKind> {
+        let task = self.tasks.iter_mut().find(|t| t.id == id)?;
+        let line = format!("{}: {}", task.label, state_text(&state));
+        let level = match state {
+            TaskState::Failed(_) => LogLevel::Error,
+            _ => LogLevel::Info,
+        };
+        task.state = state;
+        let kind = task.kind;
+        self.push_log(level, line);
+        Some(kind)
+    }
+
+    fn data(&mut self, data: ImdEvent) {
+        match data {
+            ImdEvent::ContextFrame {
+                camera,
+                image,
+                markers,
+            } => {
+                if let Some(view) = self.views.context.get_mut(camera) {
+                    view.set(image, markers);
+                }
+            }
+            ImdEvent::Estimate(e) => {
+                if let Some(p) = e.pnp_mm {
+                    self.last_pnp = Some(LastPnp {
+                        camera: e.camera,
+                        t_s: e.t_s,
+                        stage_mm: p,
+                    });
+                }
+                self.estimate = Some(e);
+            }
+            ImdEvent::StereoFrame(image) => self.views.stereo.set(image, Vec::new()),
+            ImdEvent::FocusSample { z_um, score } => self.focus.push(z_um, score),
+            ImdEvent::Aligned(outcome) => self.alignment = Some(outcome),
+            ImdEvent::Centred(outcome) => {
+                self.push_log(
+                    LogLevel::Info,
+                    format!(
+                        "Holder rim centred in the stereoscope view: {:.0} µm off after {} moves",
+                        outcome.rim_distance_um, outcome.moves
+                    ),
+                );
+                self.centred = Some(outcome);
+            }
+            ImdEvent::Focused(outcome) => self.focus.set_best(outcome.best_z_um),
+            ImdEvent::Trajectory(record, scores) => self.trajectory.set(&record, scores),
+        }
+    }
+
+    fn push_log(&mut self, level: LogLevel, line: String) {
+        self.log.push_back((level, line));
+        while self.log.len() > LOG_LINES {
+            self.log.pop_front();
+        }
+    }
+
+    fn contents_ui(&mut self, ui: &mut Ui, logged_in: bool, commands: &mut Vec<Command>) {
+        self.buttons_ui(ui, logged_in, commands);
+        self.status_ui(ui);
+        ui.separator();
+        let left_w = (ui.available_width() * 0.55).max(320.0);
+        let Self {
+            views,
+            estimate,
+            last_pnp,
+            alignment,
+            centred,
+            focus,
+            trajectory,
+            log,
+            ..
+        } = self;
+        let camera_name = |i: usize| {
+            views
+                .context
+                .get(i)
+                .map_or(format!("camera {i}"), |v| v.title().to_string())
+        };
+        let names: Vec<String> = (0..views.context.len()).map(camera_name).collect();
+        ui.horizontal_top(|ui| {
+            ui.vertical(|ui| {
+                ui.set_width(left_w);
+                views.ui(ui, left_w);
+            });
+            ui.separator();
+            ui.vertical(|ui| {
+                egui::ScrollArea::vertical()
+                    .id_salt("imd_right")
+                    .show(ui, |ui| {
+                        ui.strong("Stage estimate");
+                        estimate_ui(ui, estimate.as_ref(), last_pnp.as_ref(), &names);
+                        alignment_ui(ui, alignment.as_ref(), centred.as_ref());
+                        ui.separator();
+                        ui.strong("Focus curve S(z)");
+                        focus.ui(ui);
+                        ui.separator();
+                        ui.strong("Trajectory experiment (Fig. 6)");
+                        trajectory.ui(ui, &names);
+                        ui.separator();
+                        egui::CollapsingHeader::new("IMD log")
+                            .default_open(false)
+                            .show(ui, |ui| {
+                                for (level, line) in log.iter().rev().take(40) {
+                                    ui.colored_label(level_colour(ui, *level), line);
+                                }
+                            });
+                    });
+            });
+        });
+    }
+
+    fn buttons_ui(&mut self, ui: &mut Ui, logged_in: bool, commands: &mut Vec<Command>) {
+        let ready = self.rig.is_some();
+        let moves = ready && logged_in;
+        let why = if ready {
+            "Log in first: this moves the stage."
+        } else {
+            "The IMD rig is not running."
+        };
+        ui.horizontal_wrapped(|ui| {
+            let align = ui.add_enabled(moves, egui::Button::new("Stage alignment"));
+            if align
+                .on_hover_text("Coarse positioning from the context cameras (seed 000 III-A).")
+                .on_disabled_hover_text(why)
+                .clicked()
+            {
+                commands.push(Command::Submit(ImdTask::StageAlignment(
+                    AlignmentSettings::default(),
+                )));
+            }
+            let focus = ui.add_enabled(moves, egui::Button::new("Autofocus"));
+            if focus
+                .on_hover_text("Maximize the focus score S(z) on the stereoscope (seed 000 III-B).")
+                .on_disabled_hover_text(why)
+                .clicked()
+            {
+                let settings = AutofocusSettings {
+                    method: self.method,
+                    ..AutofocusSettings::default()
+                };
+                commands.push(Command::Submit(ImdTask::Autofocus(settings)));
+            }
+            let method_name = METHODS
+                .iter()
+                .find(|(m, _)| *m == self.method)
+                .map_or("?", |(_, n)| n);
+            egui::ComboBox::from_label("method")
+                .selected_text(method_name)
+                .show_ui(ui, |ui| {
+                    for (m, name) in METHODS {
+                        ui.selectable_value(&mut self.method, m, name);
+                    }
+                });
+            ui.separator();
+            if ui
+                .add_enabled(ready, egui::Button::new("Refresh views"))
+                .clicked()
+            {
+                commands.push(Command::Submit(ImdTask::RefreshViews));
+            }
+            let trajectory = ui.add_enabled(ready, egui::Button::new("Trajectory experiment"));
+            if trajectory
+                .on_hover_text("Seed 000 IV-A on a separate simulated table, in virtual rig time.")
+                .clicked()
+            {
+                commands.push(Command::Submit(ImdTask::Trajectory { steps: self.steps }));
+            }
+            let label = ui.label("steps per axis");
+            ui.add(DragValue::new(&mut self.steps).range(1..=5000))
+                .labelled_by(label.id);
+            ui.separator();
+            let stop = ui.add(egui::Button::new("Stop").fill(Color32::from_rgb(150, 30, 30)));
+            if stop
+                .on_hover_text("Cancel the running task and clear the queue.")
+                .clicked()
+            {
+                commands.push(Command::Stop);
+            }
+        });
+    }
+
+    fn status_ui(&self, ui: &mut Ui) {
+        ui.horizontal_wrapped(|ui| {
+            if let Some(e) = &self.start_error {
+                ui.colored_label(ui.visuals().error_fg_color, e);
+                return;
+            }
+            let running = self.tasks.iter().find(|t| t.state == TaskState::Running);
+            let queued = self
+                .tasks
+                .iter()
+                .filter(|t| t.state == TaskState::Queued)
+                .count();
+            match running {
+                Some(t) => match &t.progress {
+                    Some(p) => ui.strong(format!("Running: {} ({p})", t.label)),
+                    None => ui.strong(format!("Running: {}", t.label)),
+                },
+                None => ui.label("Idle"),
+            };
+            if queued > 0 {
+                ui.label(format!("{queued} queued"));
+            }
+            let last = self.tasks.iter().rev().find(|t| {
+                matches!(
+                    t.state,
+                    TaskState::Finished | TaskState::Failed(_) | TaskState::Cancelled
+                )
+            });
+            if let Some(t) = last {
+                let colour = match t.state {
+                    TaskState::Failed(_) => ui.visuals().error_fg_color,
+                    TaskState::Cancelled => ui.visuals().warn_fg_color,
+                    _ => ui.visuals().text_color(),
+                };
+                ui.colored_label(
+                    colour,
+                    format!("Last: {} {}", t.label, state_text(&t.state)),
+                );
+            }
+        });
+    }
+}
+
+fn state_text(state: &TaskState) -> String {
+    match state {
+        TaskState::Queued => "queued".into(),
+        TaskState::Running => "running".into(),
+        TaskState::Finished => "finished".into(),
+        TaskState::Failed(e) => format!("failed: {e}"),
+        TaskState::Cancelled => "cancelled".into(),
+    }
+}
+
+fn level_colour(ui: &Ui, level: LogLevel) -> Color32 {
+    match level {
+        LogLevel::Info => ui.visuals().text_color(),
+        LogLevel::Warn => ui.visuals().warn_fg_color,
+        LogLevel::Error => ui.visuals().error_fg_color,
+    }
+}

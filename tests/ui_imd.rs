@@ -1,0 +1,316 @@
+//! UI tests of the IMD workflow window (issue 6 item 7) on the real app, headless (egui_kittest
+//! on wgpu): Refresh views fills the four views with markers, Stage alignment reaches the macro
+//! tolerance (and writes the README's screenshot), Autofocus draws its curve, Stop cancels. The
+//! IMD rig runs on the wall clock, so the tests step the UI with short sleeps, one at a time.
+
+use egui::accesskit::Role;
+use egui_kittest::Harness;
+use egui_kittest::kittest::Queryable;
+use microinject::app::imd_window::{ImdWindow, TITLE, TaskKind, TaskState, TaskStatus};
+use microinject::app::{AppOptions, MicroinjectApp};
+use microinject::auth::{Role as UserRole, UserStore};
+use microinject::runtime::SimRigOptions;
+use microinject::sim::Illumination;
+use std::path::Path;
+use std::sync::Mutex;
+use std::time::{Duration, Instant};
+
+const USER: &str = "alice";
+const PASSWORD: &str = "zebrafish-2dpf";
+
+/// The wall-clock IMD rig drops late frames: running two of these tests at once on two cores
+/// would starve both, so they take turns.
+static ONE_AT_A_TIME: Mutex<()> = Mutex::new(());
+
+fn options(dir: &Path) -> AppOptions {
+    let users = dir.join("users.toml");
+    let mut store = UserStore::load(&users).expect("empty users file");
+    store
+        .add(USER, PASSWORD, UserRole::Operator)
+        .expect("add user");
+    store.save().expect("save users");
+    AppOptions {
+        rig: SimRigOptions {
+            layout_path: Path::new(env!("CARGO_MANIFEST_DIR")).join("layouts/mam-seed001.toml"),
+            rig_file: Path::new(env!("CARGO_MANIFEST_DIR")).join("layouts/rig-sim.toml"),
+            seed: 7,
+            illumination: Illumination::BrightField,
+            virtual_clock: false,
+            max_fps: 30.0,
+            pty_simulators: None,
+            journal_path: dir.join("journal.db"),
+            run_images: dir.join("runs"),
+        },
+        users_path: users,
+        picture_folder: dir.join("pictures"),
+        vision_config: dir.join("yolk.toml"),
+    }
+}
+
+/// The app, logged in, with the IMD window open and its rig started.
+fn open_imd(dir: &Path) -> Harness<'static, MicroinjectApp> {
+    let app = MicroinjectApp::new(&options(dir));
+    let mut h = Harness::builder()
+        .with_size([1600.0, 1000.0])
+        .wgpu()
+        .build_ui_state(|ui, app: &mut MicroinjectApp| app.ui(ui), app);
+    h.run_steps(3);
+    h.get_by_label("Login").click();
+    h.run_steps(3);
+    let name = h.get_by_role_and_label(Role::TextInput, "User name");
+    name.focus();
+    name.type_text(USER);
+    h.run_steps(2);
+    let pw = h.get_by_role_and_label(Role::PasswordInput, "Password");
+    pw.focus();
+    pw.type_text(PASSWORD);
+    h.run_steps(2);
+    h.get_by_label("Log in").click();
+    h.run_steps(3);
+    assert!(h.state().session().is_some(), "logged in");
+    assert!(
+        !h.state().imd().rig_started(),
+        "the IMD rig starts only when its window opens"
+    );
+    h.get_by_label("IMD workflow").click();
+    h.run_steps(3);
+    let imd = h.state().imd();
+    assert!(imd.rig_started(), "{:?}", imd.start_error());
+    h
+}
+
+/// Click the button `label` inside the IMD window (the main window has a Stop of its own).
+fn click(h: &mut Harness<'_, MicroinjectApp>, label: &str) {
+    h.get_by_role_and_label(Role::Window, TITLE)
+        .get_by_label(label)
+        .click();
+    h.run_steps(2);
+}
+
+/// Step the UI with short sleeps until `done` holds; fail after `timeout` with the IMD log.
+fn run_until(
+    h: &mut Harness<'_, MicroinjectApp>,
+    what: &str,
+    timeout: Duration,
+    done: impl Fn(&ImdWindow) -> bool,
+) -> Duration {
+    let started = Instant::now();
+    while !done(h.state().imd()) {
+        assert!(
+            started.elapsed() < timeout,
+            "timed out after {timeout:?} waiting for: {what}; log: {:?}",
+            log(h.state().imd())
+        );
+        std::thread::sleep(Duration::from_millis(20));
+        h.step();
+    }
+    h.run_steps(2);
+    started.elapsed()
+}
+
+fn log(imd: &ImdWindow) -> Vec<String> {
+    imd.log().map(|(_, line)| line.clone()).collect()
+}
+
+/// The newest task of `kind`.
+fn last_task(imd: &ImdWindow, kind: TaskKind) -> Option<&TaskStatus> {
+    imd.tasks().filter(|t| t.kind == kind).last()
+}
+
+fn ended(imd: &ImdWindow, kind: TaskKind) -> bool {
+    last_task(imd, kind).is_some_and(|t| !matches!(t.state, TaskState::Queued | TaskState::Running))
+}
+
+fn assert_finished(imd: &ImdWindow, kind: TaskKind) {
+    let task = last_task(imd, kind).expect("the task was submitted");
+    assert_eq!(task.state, TaskState::Finished, "log: {:?}", log(imd));
+}
+
+#[test]
+fn refresh_views_shows_every_camera_with_its_markers() {
+    let _turn = ONE_AT_A_TIME.lock().unwrap_or_else(|p| p.into_inner());
+    let dir = tempfile::tempdir().unwrap();
+    let mut h = open_imd(dir.path());
+    assert_eq!(
+        h.state().imd().views().context.len(),
+        3,
+        "three context cameras"
+    );
+    click(&mut h, "Refresh views");
+    let took = run_until(
+        &mut h,
+        "Refresh views to end",
+        Duration::from_secs(60),
+        |w| ended(w, TaskKind::RefreshViews),
+    );
+    println!("Refresh views took {took:?}");
+    let imd = h.state().imd();
+    assert_finished(imd, TaskKind::RefreshViews);
+    let views = imd.views();
+    for view in views.context.iter().chain([&views.stereo]) {
+        assert!(view.has_image(), "{} shows an image", view.title());
+        let [w, h] = view.image_size();
+        assert!(w > 0 && w <= 640 && h > 0, "{}: {w} x {h}", view.title());
+    }
+    let most = views
+        .context
+        .iter()
+        .map(|v| v.markers().len())
+        .max()
+        .unwrap_or(0);
+    assert!(
+        most >= 5,
+        "at least one view lists 5 markers, the most was {most}"
+    );
+    assert!(
+        imd.estimate().is_some(),
+        "the pose pipeline gave a stage estimate"
+    );
+    click(&mut h, "Trajectory experiment");
+    let took = run_until(
+        &mut h,
+        "the trajectory experiment to end",
+        Duration::from_secs(300),
+        |w| ended(w, TaskKind::Trajectory),
+    );
+    println!("Trajectory experiment (1000 steps per axis) took {took:?}");
+    let imd = h.state().imd();
+    assert_finished(imd, TaskKind::Trajectory);
+    let scores = imd
+        .trajectory()
+        .scores()
+        .expect("the Fig. 6 scores are shown");
+    println!("{scores}");
+    assert!(scores.frames > 0);
+    h.get_by_label_contains("per-axis error reduction");
+    save(&mut h, "app-imd.png");
+}
+
+#[test]
+fn stage_alignment_reaches_the_macro_tolerance() {
+    let _turn = ONE_AT_A_TIME.lock().unwrap_or_else(|p| p.into_inner());
+    let dir = tempfile::tempdir().unwrap();
+    let mut h = open_imd(dir.path());
+    click(&mut h, "Stage alignment");
+    let took = run_until(
+        &mut h,
+        "Stage alignment to end",
+        Duration::from_secs(180),
+        |w| ended(w, TaskKind::StageAlignment),
+    );
+    println!("Stage alignment took {took:?}");
+    let imd = h.state().imd();
+    assert_finished(imd, TaskKind::StageAlignment);
+    let outcome = imd.alignment().expect("the alignment outcome is shown");
+    println!("{outcome:?}");
+    assert!(
+        outcome.remaining_mm <= 5.0,
+        "{} mm left",
+        outcome.remaining_mm
+    );
+    h.get_by_label_contains("remaining");
+    assert!(
+        imd.views().stereo.has_image(),
+        "the stereoscope shows the holder after alignment"
+    );
+}
+
+#[test]
+fn autofocus_draws_the_focus_curve_and_marks_the_best_z() {
+    let _turn = ONE_AT_A_TIME.lock().unwrap_or_else(|p| p.into_inner());
+    let dir = tempfile::tempdir().unwrap();
+    let mut h = open_imd(dir.path());
+    click(&mut h, "Autofocus");
+    let took = run_until(&mut h, "Autofocus to end", Duration::from_secs(180), |w| {
+        ended(w, TaskKind::Autofocus)
+    });
+    println!("Autofocus took {took:?}");
+    let imd = h.state().imd();
+    assert_finished(imd, TaskKind::Autofocus);
+    let focus = imd.focus();
+    assert!(
+        focus.samples().len() >= 5,
+        "{} samples",
+        focus.samples().len()
+    );
+    let best = focus.best_z_um().expect("the best z is marked");
+    println!("{} samples, best z {best:.1} um", focus.samples().len());
+    assert!(best.is_finite());
+}
+
+#[test]
+fn stop_cancels_a_running_stage_alignment() {
+    let _turn = ONE_AT_A_TIME.lock().unwrap_or_else(|p| p.into_inner());
+    let dir = tempfile::tempdir().unwrap();
+    let mut h = open_imd(dir.path());
+    click(&mut h, "Stage alignment");
+    run_until(
+        &mut h,
+        "Stage alignment to start",
+        Duration::from_secs(20),
+        |w| last_task(w, TaskKind::StageAlignment).is_some_and(|t| t.state == TaskState::Running),
+    );
+    std::thread::sleep(Duration::from_millis(800));
+    h.run_steps(2);
+    click(&mut h, "Stop");
+    let pressed = Instant::now();
+    let took = run_until(
+        &mut h,
+        "Stop to cancel the alignment",
+        Duration::from_secs(5),
+        |w| ended(w, TaskKind::StageAlignment),
+    );
+    println!("cancelled {took:?} after Stop");
+    let imd = h.state().imd();
+    let task = last_task(imd, TaskKind::StageAlignment).unwrap();
+    assert_eq!(task.state, TaskState::Cancelled, "log: {:?}", log(imd));
+    assert!(!imd.busy());
+    assert!(
+        imd.alignment().is_none(),
+        "no outcome from a cancelled alignment"
+    );
+    let frame = Instant::now();
+    h.run_steps(5);
+    assert!(
+        frame.elapsed() < Duration::from_secs(3),
+        "the UI stays responsive after Stop"
+    );
+    assert!(pressed.elapsed() < Duration::from_secs(10));
+    click(&mut h, "Refresh views");
+    run_until(
+        &mut h,
+        "Refresh views after Stop",
+        Duration::from_secs(60),
+        |w| ended(w, TaskKind::RefreshViews),
+    );
+    assert_finished(h.state().imd(), TaskKind::RefreshViews);
+}
+
+/// Write a screenshot for the README; only sanity-checked, never compared pixel by pixel.
+fn save(h: &mut Harness<'_, MicroinjectApp>, name: &str) {
+    // Lavapipe compiles its shaders on the first render; on a loaded 2-core machine that can
+    // outlast kittest's 10 s GPU wait, and the next attempt finds them compiled.
+    let mut attempts = 0;
+    let image = loop {
+        attempts += 1;
+        let started = Instant::now();
+        let rendered = h.render();
+        println!("render attempt {attempts}: {:?}", started.elapsed());
+        match rendered {
+            Ok(image) => break image,
+            Err(e) if attempts < 3 => println!("render attempt {attempts} failed: {e}"),
+            Err(e) => panic!("headless render (wgpu on Mesa lavapipe): {e}"),
+        }
+    };
+    assert_eq!((image.width(), image.height()), (1600, 1000));
+    let first = image.get_pixel(0, 0);
+    assert!(image.pixels().any(|p| p != first), "{name} is blank");
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("screenshots")
+        .join(name);
+    image.save(&path).expect("write screenshot");
+    let written = std::fs::metadata(&path)
+        .expect("the screenshot exists")
+        .len();
+    assert!(written > 20_000, "{name} is only {written} bytes");
+}
