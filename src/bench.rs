@@ -49,6 +49,16 @@ pub enum BenchCommand {
         #[arg(long)]
         record: Option<std::path::PathBuf>,
     },
+    /// Autofocus study of seed 000 III-B on the simulated stereoscope: both searches from random
+    /// starts over a 2 mm range, images taken and error against the true focus.
+    Focus {
+        /// Random starts.
+        #[arg(long, default_value_t = 50)]
+        starts: usize,
+        /// Seed of the starts.
+        #[arg(long, default_value_t = 2024)]
+        seed: u64,
+    },
     /// Stage alignment and autofocus of seed 000 (Table I) on the simulated IMD rig from random
     /// placements: rig time per stage and the true errors.
     Imd {
@@ -72,6 +82,12 @@ pub fn run(which: BenchCommand) -> anyhow::Result<()> {
             record,
         } => pose::run(steps, seed, record.as_deref()),
         BenchCommand::Imd { trials, seed } => imd::run(trials, seed),
+        BenchCommand::Focus { starts, seed } => {
+            let model = crate::sim::imd::stereoscope::StereoscopeModel::default();
+            let study = crate::workflow::imd::focus_study::focus_study(starts, seed, &model)?;
+            print!("{study}");
+            Ok(())
+        }
     }
 }
 

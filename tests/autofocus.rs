@@ -69,6 +69,7 @@ fn scan_and_parabola_needs_fewer_images_than_the_ternary_search() {
 fn full_size_study() {
     let model = StereoscopeModel::default();
     let holder = SampleHolder::default();
+    render_stereoscope(&model, &holder, [6.0, 2.0, 80.0], 80.0, 0).expect("renders");
     let started = Instant::now();
     for i in 0..40u32 {
         let z = 80.0 + f64::from(i % 20) * 0.1;

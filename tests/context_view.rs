@@ -98,9 +98,8 @@ fn hd_camera_finds_every_marker_within_0_3_px() {
 }
 
 /// The USB cameras see the 50 mm markers at 25–50 px and the 30 mm stage markers at 18–28 px
-/// (3–8 px per module); the detector's 11 × 11 px sub-pixel window then reaches the inner bits
-/// and the paper's edge, so their corners are good to a few px only (the rendered edges
-/// themselves are within 0.2 px, see `marker_edges_lie_where_project_points_puts_them`).
+/// (3–8 px per module); the corners, refined on the markers' outer edges, are still within a
+/// fraction of a pixel (measured 0.20–0.26 px RMS, 0.6–0.8 px max).
 #[test]
 fn usb_cameras_find_the_markers_the_stage_leaves_in_view() {
     let scene = ImdScene::default();
@@ -114,7 +113,7 @@ fn usb_cameras_find_the_markers_the_stage_leaves_in_view() {
             s.missing
         );
         assert!(
-            rms < 2.5 && max < 7.0,
+            rms < 0.5 && max < 1.5,
             "{name}: RMS {rms:.3} px, max {max:.3} px"
         );
         let away = Vector3::new(5000.0, 0.0, 80.0);

@@ -250,7 +250,7 @@ fn stop_cancels_a_running_stage_alignment() {
         Duration::from_secs(20),
         |w| last_task(w, TaskKind::StageAlignment).is_some_and(|t| t.state == TaskState::Running),
     );
-    std::thread::sleep(Duration::from_millis(800));
+    std::thread::sleep(Duration::from_millis(300));
     h.run_steps(2);
     click(&mut h, "Stop");
     let pressed = Instant::now();

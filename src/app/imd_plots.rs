@@ -47,13 +47,15 @@ impl FocusCurve {
 
     /// Draw S(z): the samples as points joined in the order taken, the best z as a line.
     pub fn ui(&self, ui: &mut Ui) {
+        let n = self.samples.len();
         match self.best_z_um {
-            Some(z) => ui.label(format!("{} samples; best z {z:.1} µm", self.samples.len())),
-            None => ui.label(format!("{} samples", self.samples.len())),
+            Some(z) => ui.label(format!(
+                "{n} samples, joined in the order taken; best z {z:.1} µm (green)"
+            )),
+            None => ui.label(format!("{n} samples, joined in the order taken")),
         };
         Plot::new("imd_focus_curve")
             .height(170.0)
-            .legend(Legend::default())
             .x_axis_label("stage z (µm)")
             .y_axis_label("S(z)")
             .show(ui, |p| {

@@ -115,10 +115,10 @@ impl ImageView {
     }
 }
 
-/// Draw one marker: its outline, its id, its axes when known; `image_from_screen` is the image
-/// origin on screen and `scale` screen px per image px.
-fn marker_ui(painter: &egui::Painter, origin: Pos2, scale: f32, m: &MarkerOverlay) {
-    let screen = |p: [f32; 2]| origin + Vec2::new(p[0], p[1]) * scale;
+/// Draw one marker: its outline, its id, its axes when known; `image_origin` is the image's
+/// top-left corner on screen and `scale` screen px per image px.
+fn marker_ui(painter: &egui::Painter, image_origin: Pos2, scale: f32, m: &MarkerOverlay) {
+    let screen = |p: [f32; 2]| image_origin + Vec2::new(p[0], p[1]) * scale;
     let corners: Vec<Pos2> = m.corners.iter().map(|&c| screen(c)).collect();
     painter.add(egui::Shape::closed_line(
         corners.clone(),

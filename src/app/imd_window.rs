@@ -26,7 +26,7 @@ const METHODS: [(FocusMethod, &str); 2] = [
 ];
 /// Log lines kept.
 const LOG_LINES: usize = 200;
-/// Task statuses kept.
+/// Task statuses kept; past this the oldest ended ones are dropped.
 const TASKS_KEPT: usize = 30;
 
 /// Which of the window's tasks a status is about.
@@ -162,6 +162,11 @@ impl ImdWindow {
         self.alignment.as_ref()
     }
 
+    /// The outcome of fine alignment on the holder rim, when it followed the last one.
+    pub fn centred(&self) -> Option<&FineAlignmentOutcome> {
+        self.centred.as_ref()
+    }
+
     /// The focus curve of the newest autofocus.
     pub fn focus(&self) -> &FocusCurve {
         &self.focus
@@ -250,8 +255,12 @@ impl ImdWindow {
                     state: TaskState::Queued,
                     progress: None,
                 });
-                while self.tasks.len() > TASKS_KEPT {
-                    self.tasks.pop_front();
+                let ended =
+                    |t: &TaskStatus| !matches!(t.state, TaskState::Queued | TaskState::Running);
+                while self.tasks.len() > TASKS_KEPT
+                    && let Some(oldest) = self.tasks.iter().position(ended)
+                {
+                    self.tasks.remove(oldest);
                 }
             }
             Command::Stop => {

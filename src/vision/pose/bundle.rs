@@ -116,16 +116,11 @@ impl Problem<'_> {
             let rot = pose.rotation();
             for (corners, on_stage, obs) in self.corners(v) {
                 let (px, jac) = project_with_jacobian(self.views[v].camera, &pose, &corners)?;
-                for k in 0..4 {
+                for (k, (seen, projected)) in obs.corners_px.iter().zip(&px).enumerate() {
+                    let error = seen - projected;
                     for axis in 0..2 {
                         let r = 2 * k + axis;
-                        let observed = if axis == 0 {
-                            obs.corners_px[k].x
-                        } else {
-                            obs.corners_px[k].y
-                        };
-                        let projected = if axis == 0 { px[k].x } else { px[k].y };
-                        res.push(observed - projected);
+                        res.push(error[axis]);
                         if !with_jacobian {
                             continue;
                         }
