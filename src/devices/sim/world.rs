@@ -157,16 +157,23 @@ impl SimWorld {
     /// before each step. Real clock: sleeps, so a live camera sees the motion; virtual clock:
     /// each step advances rig time at once. False when cancelled first.
     pub(crate) fn wait_until(&self, until: Duration, cancel: &Cancel) -> bool {
-        loop {
-            let now = self.clock.now();
-            if now >= until {
-                return true;
-            }
-            if cancel.is_cancelled() {
-                return false;
-            }
-            self.clock.sleep((until - now).min(WAIT_STEP));
+        wait_on_clock(self.clock.as_ref(), until, cancel)
+    }
+}
+
+/// Wait on `clock` until `until` in steps of at most [`WAIT_STEP`], checking `cancel` before
+/// each step. Real clock: sleeps; virtual clock: each step advances rig time at once. False when
+/// cancelled first.
+pub(crate) fn wait_on_clock(clock: &dyn Clock, until: Duration, cancel: &Cancel) -> bool {
+    loop {
+        let now = clock.now();
+        if now >= until {
+            return true;
         }
+        if cancel.is_cancelled() {
+            return false;
+        }
+        clock.sleep((until - now).min(WAIT_STEP));
     }
 }
 

@@ -93,6 +93,9 @@ pub enum ImdEvent {
     Trajectory(Arc<TrajectoryRecord>, TrajectoryScores),
 }
 
+/// Longest wait in Refresh views for a camera's pose (so its markers get axes), s of rig time.
+const REFRESH_WAIT_S: f64 = 2.0;
+
 /// The running IMD rig: its task board and the events it sends.
 pub struct ImdRigHandle {
     /// Where the window submits tasks and presses Stop.
@@ -214,12 +217,15 @@ fn run_task(
                 .map_err(TaskError::failed)?;
             let mut shown = Shown::new(pose_rig.cameras.len());
             let mut seen = vec![false; pose_rig.cameras.len()];
+            let mut first_s = None;
             while seen.iter().any(|s| !s) {
                 let frame = rig.context.next_frame(ctx.cancel()).map_err(device_error)?;
                 let report = pipeline
                     .process_frame(frame.camera, frame.t_s, &frame.image)
                     .map_err(TaskError::failed)?;
-                if !seen[frame.camera] {
+                let waited_s = frame.t_s - *first_s.get_or_insert(frame.t_s);
+                let posed = report.camera_pose.is_some() || waited_s > REFRESH_WAIT_S;
+                if !seen[frame.camera] && posed {
                     shown.send(ctx, &pose_rig, &frame, &report);
                     seen[frame.camera] = true;
                 }

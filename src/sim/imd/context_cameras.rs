@@ -50,14 +50,18 @@ impl ContextCameras for SimContextCameras {
     }
 
     fn next_frame(&mut self, cancel: &Cancel) -> Result<ContextFrame, DeviceError> {
+        let cancelled = || DeviceError::Cancelled {
+            device: NAME.into(),
+            operation: "next_frame",
+        };
+        if cancel.is_cancelled() {
+            return Err(cancelled());
+        }
         let now = self.world.clock().now();
         let (camera, t_s) = self.schedule.pop(now.as_secs_f64());
         let at = Duration::from_secs_f64(t_s.max(0.0));
         if !self.world.wait_until(at, cancel) {
-            return Err(DeviceError::Cancelled {
-                device: NAME.into(),
-                operation: "next_frame",
-            });
+            return Err(cancelled());
         }
         let origin = self.world.stage_origin_mm_at(at);
         let speed = self.world.stage_speed_mm_s_at(at);

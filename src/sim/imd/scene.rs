@@ -139,7 +139,8 @@ impl Default for ImdScene {
     /// The seed 000 table: 5 cm static markers around the stereoscope, 3 cm stage markers either
     /// side of the holder, the HD camera (1920 × 1080, 10 Hz) 600 mm above and slightly in front
     /// of the stereoscope axis, two USB cameras (640 × 480, 30 Hz) to the left and right; the
-    /// stage placed 22 mm off target with its axes turned 2° to the table's.
+    /// stage placed with the holder out of the stereoscope's view (its centre 21 mm to the
+    /// left of the optical axis), its axes turned 2° to the table's.
     fn default() -> Self {
         let rig = PoseRig {
             dictionary: "DICT_4X4_50".into(),
@@ -152,13 +153,13 @@ impl Default for ImdScene {
                 StaticMarker {
                     id: 0,
                     side_mm: 50.0,
-                    centre_mm: [-170.0, 110.0],
+                    centre_mm: [-190.0, 150.0],
                     yaw_deg: 0.0,
                 },
                 StaticMarker {
                     id: 1,
                     side_mm: 50.0,
-                    centre_mm: [170.0, 120.0],
+                    centre_mm: [190.0, 160.0],
                     yaw_deg: 90.0,
                 },
                 StaticMarker {
@@ -211,7 +212,7 @@ impl Default for ImdScene {
             ],
             rig,
             stage: StagePlacement {
-                origin_mm: [-14.0, -18.0, 79.2],
+                origin_mm: [-21.0, 0.0, 79.2],
                 yaw_deg: 2.0,
                 step_scale: [1.004, 0.997, 1.0],
             },

@@ -6,6 +6,7 @@ use super::scene::ImdScene;
 use crate::devices::AxisLimits;
 use crate::devices::clock::Clock;
 use crate::devices::sim::motion::Segment;
+use crate::devices::sim::world::wait_on_clock;
 use crate::tasks::Cancel;
 use nalgebra::Vector3;
 use std::sync::{Arc, Mutex};
@@ -48,9 +49,6 @@ pub struct ImdWorld {
     stage_config: ImdStageConfig,
     stage: Mutex<Segment<3>>,
 }
-
-/// Longest single rig-clock sleep while waiting for a move, so Stop is seen within 5 ms.
-const WAIT_STEP: Duration = Duration::from_millis(5);
 
 impl ImdWorld {
     /// A world with the stage at rest at stage coordinates 0.
@@ -113,15 +111,6 @@ impl ImdWorld {
     /// Wait on the rig clock until `until`, in steps of at most 5 ms, checking `cancel`. False
     /// when cancelled first.
     pub fn wait_until(&self, until: Duration, cancel: &Cancel) -> bool {
-        loop {
-            let now = self.clock.now();
-            if now >= until {
-                return true;
-            }
-            if cancel.is_cancelled() {
-                return false;
-            }
-            self.clock.sleep((until - now).min(WAIT_STEP));
-        }
+        wait_on_clock(self.clock.as_ref(), until, cancel)
     }
 }

@@ -29,39 +29,17 @@ impl MarkerObservation {
     }
 }
 
-const NAMES: [(&str, aruco::PREDEFINED_DICTIONARY_NAME); 8] = [
-    (
-        "DICT_4X4_50",
-        aruco::PREDEFINED_DICTIONARY_NAME::DICT_4X4_50,
-    ),
-    (
-        "DICT_4X4_100",
-        aruco::PREDEFINED_DICTIONARY_NAME::DICT_4X4_100,
-    ),
-    (
-        "DICT_4X4_250",
-        aruco::PREDEFINED_DICTIONARY_NAME::DICT_4X4_250,
-    ),
-    (
-        "DICT_5X5_50",
-        aruco::PREDEFINED_DICTIONARY_NAME::DICT_5X5_50,
-    ),
-    (
-        "DICT_5X5_100",
-        aruco::PREDEFINED_DICTIONARY_NAME::DICT_5X5_100,
-    ),
-    (
-        "DICT_6X6_50",
-        aruco::PREDEFINED_DICTIONARY_NAME::DICT_6X6_50,
-    ),
-    (
-        "DICT_6X6_250",
-        aruco::PREDEFINED_DICTIONARY_NAME::DICT_6X6_250,
-    ),
-    (
-        "DICT_ARUCO_ORIGINAL",
-        aruco::PREDEFINED_DICTIONARY_NAME::DICT_ARUCO_ORIGINAL,
-    ),
+use aruco::PREDEFINED_DICTIONARY_NAME as Dict;
+
+const NAMES: [(&str, Dict); 8] = [
+    ("DICT_4X4_50", Dict::DICT_4X4_50),
+    ("DICT_4X4_100", Dict::DICT_4X4_100),
+    ("DICT_4X4_250", Dict::DICT_4X4_250),
+    ("DICT_5X5_50", Dict::DICT_5X5_50),
+    ("DICT_5X5_100", Dict::DICT_5X5_100),
+    ("DICT_6X6_50", Dict::DICT_6X6_50),
+    ("DICT_6X6_250", Dict::DICT_6X6_250),
+    ("DICT_ARUCO_ORIGINAL", Dict::DICT_ARUCO_ORIGINAL),
 ];
 
 /// OpenCV's predefined dictionary called `name` (`DICT_4X4_50`, …).

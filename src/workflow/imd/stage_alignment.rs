@@ -130,7 +130,6 @@ impl Aligner<'_> {
                 None => (t - start, STARTUP_GRACE_S),
             };
             if lost_s > allowed {
-                self.stage.halt()?;
                 return Err(AlignmentError::MarkersLost { lost_s, t_s: t });
             }
             if stopped_at.is_none() && !self.stage.is_moving()? {
@@ -170,7 +169,8 @@ impl Aligner<'_> {
 }
 
 /// Drive the stage origin to `settings.target_mm` (x, y) under the context cameras' estimate.
-/// `on_frame` sees every frame's detections and estimate (for the UI's overlays).
+/// `on_frame` sees every frame's detections and estimate (for the UI's overlays). Whatever ends
+/// it early (Stop, lost markers, a device or vision error) halts the stage first.
 pub fn align_stage(
     stage: &mut dyn Manipulator,
     cameras: &mut dyn ContextCameras,
@@ -189,6 +189,18 @@ pub fn align_stage(
         start_s: None,
         last_s: 0.0,
     };
+    let result = drive(&mut a);
+    if result.is_err() {
+        if let Err(e) = a.stage.halt() {
+            tracing::error!("stage alignment: halting the stage after a failure failed too: {e}");
+        }
+    }
+    result
+}
+
+/// The probes and the closed loop of [`align_stage`].
+fn drive(a: &mut Aligner<'_>) -> Result<AlignmentOutcome, AlignmentError> {
+    let settings = a.settings;
     let (_, p0) = a.observe_until_settled()?;
     let (dx, px) = a.probe(0)?;
     let (dy, py) = a.probe(1)?;
