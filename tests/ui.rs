@@ -3,48 +3,15 @@
 //! screenshots the README shows.
 
 use egui_kittest::Harness;
+
+#[path = "common/app.rs"]
+mod app_setup;
+use app_setup::{PASSWORD, USER, harness, log_in, options};
 use egui_kittest::kittest::{NodeT, Queryable};
+use microinject::app::MicroinjectApp;
 use microinject::app::running_status::RigState;
-use microinject::app::{AppOptions, MicroinjectApp};
-use microinject::auth::{Role, UserStore};
-use microinject::runtime::SimRigOptions;
-use microinject::sim::Illumination;
 use std::path::Path;
 use std::time::{Duration, Instant};
-
-const USER: &str = "alice";
-const PASSWORD: &str = "zebrafish-2dpf";
-
-fn options(dir: &Path) -> AppOptions {
-    let users = dir.join("users.toml");
-    let mut store = UserStore::load(&users).expect("empty users file");
-    store.add(USER, PASSWORD, Role::Operator).expect("add user");
-    store.save().expect("save users");
-    AppOptions {
-        rig: SimRigOptions {
-            layout_path: Path::new(env!("CARGO_MANIFEST_DIR")).join("layouts/mam-seed001.toml"),
-            rig_file: Path::new(env!("CARGO_MANIFEST_DIR")).join("layouts/rig-sim.toml"),
-            seed: 7,
-            illumination: Illumination::BrightField,
-            virtual_clock: false,
-            max_fps: 30.0,
-            pty_simulators: None,
-            journal_path: dir.join("journal.db"),
-            run_images: dir.join("runs"),
-        },
-        users_path: users,
-        picture_folder: dir.join("pictures"),
-        vision_config: dir.join("yolk.toml"),
-    }
-}
-
-fn harness(options: &AppOptions) -> Harness<'static, MicroinjectApp> {
-    let app = MicroinjectApp::new(options);
-    Harness::builder()
-        .with_size([1600.0, 1000.0])
-        .wgpu()
-        .build_ui_state(|ui, app: &mut MicroinjectApp| app.ui(ui), app)
-}
 
 /// Step the UI until `done` holds, failing after a generous deadline (rig moves take real time).
 fn run_until(
@@ -63,25 +30,6 @@ fn run_until(
 
 fn is_enabled(h: &Harness<'_, MicroinjectApp>, label: &str) -> bool {
     !h.get_by_label(label).accesskit_node().is_disabled()
-}
-
-fn log_in(h: &mut Harness<'_, MicroinjectApp>, name: &str, password: &str) {
-    if h.query_by_label("Log in").is_none() {
-        h.get_by_label("Login").click();
-        h.run_steps(3);
-    }
-    let name_field = h.get_by_role_and_label(egui::accesskit::Role::TextInput, "User name");
-    if name_field.value().as_deref() != Some(name) {
-        name_field.focus();
-        name_field.type_text(name);
-        h.run_steps(2);
-    }
-    let pw = h.get_by_role_and_label(egui::accesskit::Role::PasswordInput, "Password");
-    pw.focus();
-    pw.type_text(password);
-    h.run_steps(2);
-    h.get_by_label("Log in").click();
-    h.run_steps(3);
 }
 
 fn idle(app: &MicroinjectApp) -> bool {

@@ -5,68 +5,26 @@
 
 use egui::accesskit::Role;
 use egui_kittest::Harness;
+
+#[path = "common/app.rs"]
+mod app_setup;
+use app_setup::{PASSWORD, USER, harness, log_in, options};
 use egui_kittest::kittest::Queryable;
+use microinject::app::MicroinjectApp;
 use microinject::app::imd_window::{ImdWindow, TITLE, TaskKind, TaskState, TaskStatus};
-use microinject::app::{AppOptions, MicroinjectApp};
-use microinject::auth::{Role as UserRole, UserStore};
-use microinject::runtime::SimRigOptions;
-use microinject::sim::Illumination;
 use std::path::Path;
 use std::sync::Mutex;
 use std::time::{Duration, Instant};
-
-const USER: &str = "alice";
-const PASSWORD: &str = "zebrafish-2dpf";
 
 /// The wall-clock IMD rig drops late frames: running two of these tests at once on two cores
 /// would starve both, so they take turns.
 static ONE_AT_A_TIME: Mutex<()> = Mutex::new(());
 
-fn options(dir: &Path) -> AppOptions {
-    let users = dir.join("users.toml");
-    let mut store = UserStore::load(&users).expect("empty users file");
-    store
-        .add(USER, PASSWORD, UserRole::Operator)
-        .expect("add user");
-    store.save().expect("save users");
-    AppOptions {
-        rig: SimRigOptions {
-            layout_path: Path::new(env!("CARGO_MANIFEST_DIR")).join("layouts/mam-seed001.toml"),
-            rig_file: Path::new(env!("CARGO_MANIFEST_DIR")).join("layouts/rig-sim.toml"),
-            seed: 7,
-            illumination: Illumination::BrightField,
-            virtual_clock: false,
-            max_fps: 30.0,
-            pty_simulators: None,
-            journal_path: dir.join("journal.db"),
-            run_images: dir.join("runs"),
-        },
-        users_path: users,
-        picture_folder: dir.join("pictures"),
-        vision_config: dir.join("yolk.toml"),
-    }
-}
-
 /// The app, logged in, with the IMD window open and its rig started.
 fn open_imd(dir: &Path) -> Harness<'static, MicroinjectApp> {
-    let app = MicroinjectApp::new(&options(dir));
-    let mut h = Harness::builder()
-        .with_size([1600.0, 1000.0])
-        .wgpu()
-        .build_ui_state(|ui, app: &mut MicroinjectApp| app.ui(ui), app);
+    let mut h = harness(&options(dir));
     h.run_steps(3);
-    h.get_by_label("Login").click();
-    h.run_steps(3);
-    let name = h.get_by_role_and_label(Role::TextInput, "User name");
-    name.focus();
-    name.type_text(USER);
-    h.run_steps(2);
-    let pw = h.get_by_role_and_label(Role::PasswordInput, "Password");
-    pw.focus();
-    pw.type_text(PASSWORD);
-    h.run_steps(2);
-    h.get_by_label("Log in").click();
-    h.run_steps(3);
+    log_in(&mut h, USER, PASSWORD);
     assert!(h.state().session().is_some(), "logged in");
     assert!(
         !h.state().imd().rig_started(),
