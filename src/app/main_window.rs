@@ -5,8 +5,8 @@
 use super::command::Command;
 use super::data_display::{DataDisplay, DataSnapshot};
 use super::function_buttons::{ButtonState, FunctionButtons};
-use super::imd_window::ImdWindow;
 use super::image_display::{ImageDisplay, ViewSource};
+use super::imd_window::ImdWindow;
 use super::login_dialog::LoginDialog;
 use super::parameters::Parameters;
 use super::picture_list::PictureList;

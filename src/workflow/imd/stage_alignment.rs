@@ -190,10 +190,10 @@ pub fn align_stage(
         last_s: 0.0,
     };
     let result = drive(&mut a);
-    if result.is_err() {
-        if let Err(e) = a.stage.halt() {
-            tracing::error!("stage alignment: halting the stage after a failure failed too: {e}");
-        }
+    if result.is_err()
+        && let Err(e) = a.stage.halt()
+    {
+        tracing::error!("stage alignment: halting the stage after a failure failed too: {e}");
     }
     result
 }
