@@ -8,7 +8,7 @@ mod embryo;
 mod impurities;
 mod larva;
 mod needle;
-mod optics;
+pub(crate) mod optics;
 mod palette;
 #[cfg(test)]
 mod review;

@@ -198,7 +198,7 @@ fn noise_field(camera: &CameraModel) -> opencv::Result<Mat> {
 }
 
 /// SplitMix64: spreads consecutive seeds over the whole u64 range.
-fn splitmix64(seed: u64) -> u64 {
+pub(crate) fn splitmix64(seed: u64) -> u64 {
     let mut z = seed.wrapping_add(0x9e37_79b9_7f4a_7c15);
     z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
     z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);

@@ -6,6 +6,7 @@
 use super::defocus::FIXED;
 use super::draw::{SHIFT, bgr_scalar, fixed};
 use super::{SampleHolder, StereoscopeModel};
+use crate::sim::render::optics::splitmix64;
 use opencv::core::{self, Mat, Rect, Scalar, Size};
 use opencv::imgproc;
 use opencv::prelude::*;
@@ -205,12 +206,4 @@ fn noise_field(size: Size, sigma: f64) -> opencv::Result<Mat> {
     let mut noise = Mat::new_rows_cols_with_default(h, w, core::CV_16SC3, zero)?;
     core::randn(&mut noise, &zero, &Scalar::all(sigma * FIXED))?;
     Ok(noise)
-}
-
-/// SplitMix64: spreads consecutive seeds over the whole u64 range.
-fn splitmix64(seed: u64) -> u64 {
-    let mut z = seed.wrapping_add(0x9e37_79b9_7f4a_7c15);
-    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-    z ^ (z >> 31)
 }
