@@ -26,37 +26,43 @@ pub trait ContextCameras: Send {
     fn next_frame(&mut self, cancel: &Cancel) -> Result<ContextFrame, DeviceError>;
 }
 
-/// When each camera's next frame is due: camera `i` delivers at (phase_i + k)/fps_i.
+/// When each camera's next frame is due: camera `i` delivers at start + (phase_i + k)/fps_i,
+/// computed from the frame count k (no drift from adding periods up).
 #[derive(Clone, Debug)]
 pub struct FrameSchedule {
+    start_s: f64,
     period_s: Vec<f64>,
-    next_s: Vec<f64>,
+    phase: Vec<f64>,
+    next_k: Vec<u64>,
 }
 
 impl FrameSchedule {
     /// A schedule for cameras at `fps` with first frames at `phase[i]` periods after `start_s`.
     pub fn new(fps: &[f64], phase: &[f64], start_s: f64) -> Self {
-        let period_s: Vec<f64> = fps.iter().map(|f| 1.0 / f).collect();
-        let next_s = period_s
-            .iter()
-            .zip(phase)
-            .map(|(p, ph)| start_s + p * ph)
-            .collect();
-        Self { period_s, next_s }
+        Self {
+            start_s,
+            period_s: fps.iter().map(|f| 1.0 / f).collect(),
+            phase: phase.to_vec(),
+            next_k: vec![0; fps.len()],
+        }
+    }
+
+    fn time_of(&self, cam: usize, k: u64) -> f64 {
+        self.start_s + self.period_s[cam] * (self.phase[cam] + k as f64)
     }
 
     /// The camera due next and its frame time; advances that camera past `now_s` (a camera
     /// that fell behind drops the frames it missed, as a live camera does).
     pub fn pop(&mut self, now_s: f64) -> (usize, f64) {
-        let cam = (0..self.next_s.len())
-            .min_by(|&a, &b| self.next_s[a].total_cmp(&self.next_s[b]))
+        let due = |c: usize| self.time_of(c, self.next_k[c]);
+        let cam = (0..self.next_k.len())
+            .min_by(|&a, &b| due(a).total_cmp(&due(b)))
             .unwrap_or(0);
-        let period = self.period_s[cam];
-        while self.next_s[cam] + period < now_s {
-            self.next_s[cam] += period;
+        while self.time_of(cam, self.next_k[cam] + 1) < now_s {
+            self.next_k[cam] += 1;
         }
-        let t = self.next_s[cam];
-        self.next_s[cam] += period;
+        let t = self.time_of(cam, self.next_k[cam]);
+        self.next_k[cam] += 1;
         (cam, t)
     }
 }
