@@ -6,16 +6,21 @@
 
 use super::imd_plots::{FocusCurve, LastPnp, TrajectoryPlot, alignment_ui, estimate_ui};
 use super::imd_views::ImdViews;
-use crate::runtime::imd::{ImdEvent, ImdRigHandle, ImdTask};
-use crate::tasks::{Event, LogLevel, TaskId, TaskLabel};
+use crate::runtime::imd::{ImdRigHandle, ImdTask};
+use crate::tasks::{LogLevel, TaskId, TaskLabel};
 use crate::vision::pose::pipeline::PoseEstimate;
 use crate::workflow::imd::autofocus::{AutofocusSettings, FocusMethod};
 use crate::workflow::imd::fine_alignment::FineAlignmentOutcome;
-use crate::workflow::imd::stage_alignment::{AlignmentOutcome, AlignmentSettings};
-use egui::{Color32, DragValue, Ui};
+use crate::workflow::imd::stage_alignment::AlignmentOutcome;
+use egui::Ui;
 use std::collections::VecDeque;
 use std::sync::Arc;
 use std::time::Duration;
+
+mod controls;
+mod events;
+
+use controls::level_colour;
 
 /// The window's title (the top bar's button is "IMD workflow").
 pub const TITLE: &str = "IMD workflow (seed 000 Fig. 1)";
@@ -270,108 +275,6 @@ impl ImdWindow {
         }
     }
 
-    fn drain_events(&mut self) {
-        let Some(rig) = &self.rig else { return };
-        let events: Vec<Event<ImdEvent>> = rig.events.try_iter().collect();
-        for event in events {
-            self.handle(event);
-        }
-    }
-
-    fn handle(&mut self, event: Event<ImdEvent>) {
-        match event {
-            Event::Queued { .. } => {}
-            Event::Started { id, .. } => {
-                if let Some(kind) = self.set_state(id, TaskState::Running) {
-                    match kind {
-                        TaskKind::Autofocus => self.focus.clear(),
-                        TaskKind::StageAlignment => {
-                            self.alignment = None;
-                            self.centred = None;
-                        }
-                        TaskKind::RefreshViews | TaskKind::Trajectory => {}
-                    }
-                }
-            }
-            Event::Progress { id, message } => {
-                if let Some(t) = self.tasks.iter_mut().find(|t| t.id == id) {
-                    t.progress = Some(message);
-                }
-            }
-            Event::Finished { id, .. } => {
-                self.set_state(id, TaskState::Finished);
-            }
-            Event::Failed { id, error, .. } => {
-                self.set_state(id, TaskState::Failed(error));
-            }
-            Event::Cancelled { id, .. } => {
-                self.set_state(id, TaskState::Cancelled);
-            }
-            Event::Log { level, message } => self.push_log(level, message),
-            Event::Data(data) => self.data(data),
-        }
-    }
-
-    /// Move task `id` to `state`, log it, and say which task it was.
-    fn set_state(&mut self, id: TaskId, state: TaskState) -> Option<TaskKind> {
-        let task = self.tasks.iter_mut().find(|t| t.id == id)?;
-        let line = format!("{}: {}", task.label, state_text(&state));
-        let level = match state {
-            TaskState::Failed(_) => LogLevel::Error,
-            _ => LogLevel::Info,
-        };
-        task.state = state;
-        let kind = task.kind;
-        self.push_log(level, line);
-        Some(kind)
-    }
-
-    fn data(&mut self, data: ImdEvent) {
-        match data {
-            ImdEvent::ContextFrame {
-                camera,
-                image,
-                markers,
-            } => {
-                if let Some(view) = self.views.context.get_mut(camera) {
-                    view.set(image, markers);
-                }
-            }
-            ImdEvent::Estimate(e) => {
-                if let Some(p) = e.pnp_mm {
-                    self.last_pnp = Some(LastPnp {
-                        camera: e.camera,
-                        t_s: e.t_s,
-                        stage_mm: p,
-                    });
-                }
-                self.estimate = Some(e);
-            }
-            ImdEvent::StereoFrame(image) => self.views.stereo.set(image, Vec::new()),
-            ImdEvent::FocusSample { z_um, score } => self.focus.push(z_um, score),
-            ImdEvent::Aligned(outcome) => self.alignment = Some(outcome),
-            ImdEvent::Centred(outcome) => {
-                self.push_log(
-                    LogLevel::Info,
-                    format!(
-                        "Holder rim centred in the stereoscope view: {:.0} µm off after {} moves",
-                        outcome.rim_distance_um, outcome.moves
-                    ),
-                );
-                self.centred = Some(outcome);
-            }
-            ImdEvent::Focused(outcome) => self.focus.set_best(outcome.best_z_um),
-            ImdEvent::Trajectory(record, scores) => self.trajectory.set(&record, scores),
-        }
-    }
-
-    fn push_log(&mut self, level: LogLevel, line: String) {
-        self.log.push_back((level, line));
-        while self.log.len() > LOG_LINES {
-            self.log.pop_front();
-        }
-    }
-
     fn contents_ui(&mut self, ui: &mut Ui, logged_in: bool, commands: &mut Vec<Command>) {
         self.buttons_ui(ui, logged_in, commands);
         self.status_ui(ui);
@@ -425,135 +328,5 @@ impl ImdWindow {
                     });
             });
         });
-    }
-
-    fn buttons_ui(&mut self, ui: &mut Ui, logged_in: bool, commands: &mut Vec<Command>) {
-        let ready = self.rig.is_some();
-        let moves = ready && logged_in;
-        let why = if ready {
-            "Log in first: this moves the stage."
-        } else {
-            "The IMD rig is not running."
-        };
-        ui.horizontal_wrapped(|ui| {
-            let align = ui.add_enabled(moves, egui::Button::new("Stage alignment"));
-            if align
-                .on_hover_text("Coarse positioning from the context cameras (seed 000 III-A).")
-                .on_disabled_hover_text(why)
-                .clicked()
-            {
-                commands.push(Command::Submit(ImdTask::StageAlignment(
-                    AlignmentSettings::default(),
-                )));
-            }
-            let focus = ui.add_enabled(moves, egui::Button::new("Autofocus"));
-            if focus
-                .on_hover_text("Maximize the focus score S(z) on the stereoscope (seed 000 III-B).")
-                .on_disabled_hover_text(why)
-                .clicked()
-            {
-                let settings = AutofocusSettings {
-                    method: self.method,
-                    ..AutofocusSettings::default()
-                };
-                commands.push(Command::Submit(ImdTask::Autofocus(settings)));
-            }
-            let method_name = METHODS
-                .iter()
-                .find(|(m, _)| *m == self.method)
-                .map_or("?", |(_, n)| n);
-            egui::ComboBox::from_label("method")
-                .selected_text(method_name)
-                .show_ui(ui, |ui| {
-                    for (m, name) in METHODS {
-                        ui.selectable_value(&mut self.method, m, name);
-                    }
-                });
-            ui.separator();
-            if ui
-                .add_enabled(ready, egui::Button::new("Refresh views"))
-                .clicked()
-            {
-                commands.push(Command::Submit(ImdTask::RefreshViews));
-            }
-            let trajectory = ui.add_enabled(ready, egui::Button::new("Trajectory experiment"));
-            if trajectory
-                .on_hover_text("Seed 000 IV-A on a separate simulated table, in virtual rig time.")
-                .clicked()
-            {
-                commands.push(Command::Submit(ImdTask::Trajectory { steps: self.steps }));
-            }
-            let label = ui.label("steps per axis");
-            ui.add(DragValue::new(&mut self.steps).range(1..=5000))
-                .labelled_by(label.id);
-            ui.separator();
-            let stop = ui.add(egui::Button::new("Stop").fill(Color32::from_rgb(150, 30, 30)));
-            if stop
-                .on_hover_text("Cancel the running task and clear the queue.")
-                .clicked()
-            {
-                commands.push(Command::Stop);
-            }
-        });
-    }
-
-    fn status_ui(&self, ui: &mut Ui) {
-        ui.horizontal_wrapped(|ui| {
-            if let Some(e) = &self.start_error {
-                ui.colored_label(ui.visuals().error_fg_color, e);
-                return;
-            }
-            let running = self.tasks.iter().find(|t| t.state == TaskState::Running);
-            let queued = self
-                .tasks
-                .iter()
-                .filter(|t| t.state == TaskState::Queued)
-                .count();
-            match running {
-                Some(t) => match &t.progress {
-                    Some(p) => ui.strong(format!("Running: {} ({p})", t.label)),
-                    None => ui.strong(format!("Running: {}", t.label)),
-                },
-                None => ui.label("Idle"),
-            };
-            if queued > 0 {
-                ui.label(format!("{queued} queued"));
-            }
-            let last = self.tasks.iter().rev().find(|t| {
-                matches!(
-                    t.state,
-                    TaskState::Finished | TaskState::Failed(_) | TaskState::Cancelled
-                )
-            });
-            if let Some(t) = last {
-                let colour = match t.state {
-                    TaskState::Failed(_) => ui.visuals().error_fg_color,
-                    TaskState::Cancelled => ui.visuals().warn_fg_color,
-                    _ => ui.visuals().text_color(),
-                };
-                ui.colored_label(
-                    colour,
-                    format!("Last: {} {}", t.label, state_text(&t.state)),
-                );
-            }
-        });
-    }
-}
-
-fn state_text(state: &TaskState) -> String {
-    match state {
-        TaskState::Queued => "queued".into(),
-        TaskState::Running => "running".into(),
-        TaskState::Finished => "finished".into(),
-        TaskState::Failed(e) => format!("failed: {e}"),
-        TaskState::Cancelled => "cancelled".into(),
-    }
-}
-
-fn level_colour(ui: &Ui, level: LogLevel) -> Color32 {
-    match level {
-        LogLevel::Info => ui.visuals().text_color(),
-        LogLevel::Warn => ui.visuals().warn_fg_color,
-        LogLevel::Error => ui.visuals().error_fg_color,
     }
 }
