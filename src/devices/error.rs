@@ -68,3 +68,13 @@ pub enum DeviceError {
         drive: u8,
     },
 }
+
+impl DeviceError {
+    /// The error a device returns after Stop interrupted `operation`.
+    pub fn cancelled(device: &str, operation: &'static str) -> Self {
+        DeviceError::Cancelled {
+            device: device.to_string(),
+            operation,
+        }
+    }
+}

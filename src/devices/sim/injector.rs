@@ -9,7 +9,7 @@
 //! doses of zebrafish embryo injection, and every rig setting must be checked against the real
 //! device's manual before use.
 
-use super::world::{InjectionRecord, SimWorld, cancelled};
+use super::world::{InjectionRecord, SimWorld};
 use crate::devices::{DeviceError, Injector, InjectorSettings};
 use crate::tasks::Cancel;
 use std::sync::Arc;
@@ -86,11 +86,11 @@ impl Injector for SimInjector {
             }
         })?;
         if cancel.is_cancelled() {
-            return Err(cancelled(NAME, OP));
+            return Err(DeviceError::cancelled(NAME, OP));
         }
         let end = self.world.clock().now().saturating_add(duration);
         if !self.world.wait_until(end, cancel) {
-            return Err(cancelled(NAME, OP));
+            return Err(DeviceError::cancelled(NAME, OP));
         }
         self.world.log_injection(InjectionRecord {
             t: self.world.clock().now(),

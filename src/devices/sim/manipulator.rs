@@ -2,7 +2,7 @@
 //! items 7–8; PROTOCOLS.md "Sutter MPC-200").
 
 use super::motion::Segment;
-use super::world::{SimWorld, cancelled, positive};
+use super::world::{SimWorld, positive};
 use crate::devices::limits::check_soft_limits;
 use crate::devices::{AxisLimits, DeviceError, Manipulator, MoveSpeed};
 use crate::tasks::Cancel;
@@ -120,7 +120,7 @@ impl Manipulator for SimManipulator {
             let target_um = target_um.map(quantize_um);
             check_soft_limits(NAME, "move_to_um", target_um, self.limits_um())?;
             self.plan(target_um, target_um, speed)?;
-            return Err(cancelled(NAME, "move_to_um"));
+            return Err(DeviceError::cancelled(NAME, "move_to_um"));
         }
         self.start_move_to_um(target_um, speed)?;
         self.wait_for_move(cancel)
@@ -152,7 +152,7 @@ impl Manipulator for SimManipulator {
             return Ok(());
         }
         self.stop_now();
-        Err(cancelled(NAME, "move_to_um"))
+        Err(DeviceError::cancelled(NAME, "move_to_um"))
     }
 
     fn halt(&mut self) -> Result<(), DeviceError> {

@@ -3,7 +3,7 @@
 //! maximum velocity and acceleration (MLS203 data sheet: 250 mm/s, 2000 mm/s²).
 
 use super::motion::Segment;
-use super::world::{SimWorld, cancelled, positive};
+use super::world::{SimWorld, positive};
 use crate::devices::limits::check_soft_limits;
 use crate::devices::{AxisLimits, DeviceError, XyStage};
 use crate::tasks::Cancel;
@@ -43,7 +43,7 @@ impl XyStage for SimXyStage {
     /// decelerates to rest and returns [`DeviceError::Cancelled`].
     fn move_to_um(&mut self, target_um: [f64; 2], cancel: &Cancel) -> Result<(), DeviceError> {
         if cancel.is_cancelled() {
-            return Err(cancelled(NAME, "move_to_um"));
+            return Err(DeviceError::cancelled(NAME, "move_to_um"));
         }
         self.start_move_to_um(target_um)?;
         self.wait_for_move(cancel)
@@ -74,7 +74,7 @@ impl XyStage for SimXyStage {
         let halted = segment.halted_at(self.world.clock().now());
         self.world.set_stage_segment(halted);
         self.world.wait_until(halted.end(), &Cancel::never());
-        Err(cancelled(NAME, "move_to_um"))
+        Err(DeviceError::cancelled(NAME, "move_to_um"))
     }
 
     fn halt(&mut self) -> Result<(), DeviceError> {

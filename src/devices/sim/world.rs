@@ -195,14 +195,6 @@ pub(crate) fn positive(
     }
 }
 
-/// The error a device returns after Stop interrupted `operation`.
-pub(crate) fn cancelled(device: &str, operation: &'static str) -> DeviceError {
-    DeviceError::Cancelled {
-        device: device.to_string(),
-        operation,
-    }
-}
-
 /// Test helpers shared by the sim devices' tests.
 #[cfg(test)]
 pub(crate) mod testing {

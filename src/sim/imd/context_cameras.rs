@@ -50,10 +50,7 @@ impl ContextCameras for SimContextCameras {
     }
 
     fn next_frame(&mut self, cancel: &Cancel) -> Result<ContextFrame, DeviceError> {
-        let cancelled = || DeviceError::Cancelled {
-            device: NAME.into(),
-            operation: "next_frame",
-        };
+        let cancelled = || DeviceError::cancelled(NAME, "next_frame");
         if cancel.is_cancelled() {
             return Err(cancelled());
         }

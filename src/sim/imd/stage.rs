@@ -61,10 +61,7 @@ impl Manipulator for SimImdStage {
                 self.quantize(target_um),
                 self.limits_um(),
             )?;
-            return Err(DeviceError::Cancelled {
-                device: NAME.into(),
-                operation: "move_to_um",
-            });
+            return Err(DeviceError::cancelled(NAME, "move_to_um"));
         }
         self.start_move_to_um(target_um, speed)?;
         self.wait_for_move(cancel)
@@ -93,10 +90,7 @@ impl Manipulator for SimImdStage {
             return Ok(());
         }
         self.stop_now();
-        Err(DeviceError::Cancelled {
-            device: NAME.into(),
-            operation: "move_to_um",
-        })
+        Err(DeviceError::cancelled(NAME, "move_to_um"))
     }
 
     fn is_moving(&mut self) -> Result<bool, DeviceError> {

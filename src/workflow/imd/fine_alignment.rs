@@ -84,11 +84,7 @@ pub fn centre_holder_edge(
     let mut moves = 0;
     loop {
         if cancel.is_cancelled() {
-            return Err(DeviceError::Cancelled {
-                device: stereoscope.name().to_string(),
-                operation: "fine alignment",
-            }
-            .into());
+            return Err(DeviceError::cancelled(stereoscope.name(), "fine alignment").into());
         }
         let frame = stereoscope.grab()?;
         let start = *first_ms.get_or_insert(frame.timestamp_ms);

@@ -192,10 +192,7 @@ fn move_z(
     cancel: &Cancel,
 ) -> Result<(), AutofocusError> {
     let result = if cancel.is_cancelled() {
-        Err(DeviceError::Cancelled {
-            device: stage.name().to_string(),
-            operation: "autofocus",
-        })
+        Err(DeviceError::cancelled(stage.name(), "autofocus"))
     } else {
         stage.move_to_um(target_um, MoveSpeed::Fast, cancel)
     };
