@@ -55,6 +55,7 @@ const STARTUP_WAIT_S: f64 = 1.0;
 pub struct PosePipeline {
     rig: PoseRig,
     detector: MarkerDetector,
+    /// Each camera's latest detections before start-up (the start-up adjustment's input).
     latest: Vec<Option<Vec<MarkerObservation>>>,
     pnp_pose: Vec<Option<CameraPose>>,
     ba_pose: Vec<Option<CameraPose>>,
@@ -143,10 +144,10 @@ impl PosePipeline {
             Some(pose) => stage_origin_pnp(&self.rig, &intrinsics, pose, &markers)?,
             None => None,
         };
-        self.latest[camera] = Some(markers.clone());
         let fused = if self.started {
             self.measure(camera, t_s, &markers)?
         } else {
+            self.latest[camera] = Some(markers.clone());
             self.try_start(t_s, pnp_mm)?;
             if !self.started {
                 return Ok(FrameReport {
