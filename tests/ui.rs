@@ -6,7 +6,7 @@ use egui_kittest::Harness;
 
 #[path = "common/app.rs"]
 mod app_setup;
-use app_setup::{PASSWORD, USER, harness, log_in, options};
+use app_setup::{PASSWORD, USER, harness, log_in, options, save};
 use egui_kittest::kittest::{NodeT, Queryable};
 use microinject::app::MicroinjectApp;
 use microinject::app::running_status::RigState;
@@ -176,17 +176,6 @@ fn screenshots_of_the_app() {
     std::thread::sleep(Duration::from_millis(100));
     h.run_steps(3);
     save(&mut h, "app-main.png");
-}
-
-fn save(h: &mut Harness<'_, MicroinjectApp>, name: &str) {
-    let image = h.render().expect("headless render (wgpu on Mesa lavapipe)");
-    assert_eq!((image.width(), image.height()), (1600, 1000));
-    let first = image.get_pixel(0, 0);
-    assert!(image.pixels().any(|p| p != first), "{name} is blank");
-    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("screenshots")
-        .join(name);
-    image.save(&path).expect("write screenshot");
 }
 
 #[test]

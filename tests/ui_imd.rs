@@ -8,7 +8,7 @@ use egui_kittest::Harness;
 
 #[path = "common/app.rs"]
 mod app_setup;
-use app_setup::{PASSWORD, USER, harness, log_in, options};
+use app_setup::{PASSWORD, USER, harness, log_in, options, save};
 use egui_kittest::kittest::Queryable;
 use microinject::app::MicroinjectApp;
 use microinject::app::imd_window::{ImdWindow, TITLE, TaskKind, TaskState, TaskStatus};
@@ -242,33 +242,4 @@ fn stop_cancels_a_running_stage_alignment() {
         |w| ended(w, TaskKind::RefreshViews),
     );
     assert_finished(h.state().imd(), TaskKind::RefreshViews);
-}
-
-/// Write a screenshot for the README; only sanity-checked, never compared pixel by pixel.
-fn save(h: &mut Harness<'_, MicroinjectApp>, name: &str) {
-    // Lavapipe compiles its shaders on the first render; on a loaded 2-core machine that can
-    // outlast kittest's 10 s GPU wait, and the next attempt finds them compiled.
-    let mut attempts = 0;
-    let image = loop {
-        attempts += 1;
-        let started = Instant::now();
-        let rendered = h.render();
-        println!("render attempt {attempts}: {:?}", started.elapsed());
-        match rendered {
-            Ok(image) => break image,
-            Err(e) if attempts < 3 => println!("render attempt {attempts} failed: {e}"),
-            Err(e) => panic!("headless render (wgpu on Mesa lavapipe): {e}"),
-        }
-    };
-    assert_eq!((image.width(), image.height()), (1600, 1000));
-    let first = image.get_pixel(0, 0);
-    assert!(image.pixels().any(|p| p != first), "{name} is blank");
-    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("screenshots")
-        .join(name);
-    image.save(&path).expect("write screenshot");
-    let written = std::fs::metadata(&path)
-        .expect("the screenshot exists")
-        .len();
-    assert!(written > 20_000, "{name} is only {written} bytes");
 }

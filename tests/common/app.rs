@@ -8,6 +8,7 @@ use microinject::auth::{Role, UserStore};
 use microinject::runtime::SimRigOptions;
 use microinject::sim::Illumination;
 use std::path::Path;
+use std::time::Instant;
 
 pub const USER: &str = "alice";
 pub const PASSWORD: &str = "zebrafish-2dpf";
@@ -63,4 +64,33 @@ pub fn log_in(h: &mut Harness<'_, MicroinjectApp>, name: &str, password: &str) {
     h.run_steps(2);
     h.get_by_label("Log in").click();
     h.run_steps(3);
+}
+
+/// Write a screenshot for the README; only sanity-checked, never compared pixel by pixel.
+pub fn save(h: &mut Harness<'_, MicroinjectApp>, name: &str) {
+    // Lavapipe compiles its shaders on the first render; on a loaded 2-core machine that can
+    // outlast kittest's 10 s GPU wait, and the next attempt finds them compiled.
+    let mut attempts = 0;
+    let image = loop {
+        attempts += 1;
+        let started = Instant::now();
+        let rendered = h.render();
+        println!("render attempt {attempts}: {:?}", started.elapsed());
+        match rendered {
+            Ok(image) => break image,
+            Err(e) if attempts < 3 => println!("render attempt {attempts} failed: {e}"),
+            Err(e) => panic!("headless render (wgpu on Mesa lavapipe): {e}"),
+        }
+    };
+    assert_eq!((image.width(), image.height()), (1600, 1000));
+    let first = image.get_pixel(0, 0);
+    assert!(image.pixels().any(|p| p != first), "{name} is blank");
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("screenshots")
+        .join(name);
+    image.save(&path).expect("write screenshot");
+    let written = std::fs::metadata(&path)
+        .expect("the screenshot exists")
+        .len();
+    assert!(written > 20_000, "{name} is only {written} bytes");
 }
