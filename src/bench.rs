@@ -3,17 +3,16 @@
 
 use crate::app::{AppOptions, MicroinjectApp};
 use crate::cli::{DEFAULT_LAYOUT, resolve_shipped};
-use crate::devices::sim::camera::SimCamera;
-use crate::devices::sim::{SimRig, SimRigConfig};
-use crate::devices::{Camera, VirtualClock, XyStage};
 use crate::layout::MamLayout;
-use crate::runtime::SimRigOptions;
+use crate::runtime::RigStartOptions;
 use crate::runtime::grabber::mat_to_color_image;
-use crate::sim::{CameraModel, Illumination, Scene, SceneOptions};
+use crate::sim::Illumination;
+use crate::workflow::frames::FrameSource;
+use opencv::prelude::MatTraitConst;
 use std::path::Path;
-use std::sync::Arc;
 use std::time::{Duration, Instant};
 
+pub mod batch;
 pub mod imd;
 pub mod pose;
 
@@ -26,8 +25,9 @@ pub enum BenchCommand {
         #[arg(long, default_value_t = 120)]
         frames: usize,
     },
-    /// Auto microinjection of a whole layout on the simulated rig in virtual rig time: T_suc,
-    /// R_suc and the kinematic lower bound (seed 001 eq. 12, 14; Table 3).
+    /// Auto microinjection of a whole layout on the simulated rig in virtual rig time, after
+    /// visual calibration and B found in the image: T_suc, R_suc (as recorded, then judged by
+    /// the simulator's truth) and the kinematic lower bound (seed 001 eq. 12, 14; Table 3).
     Batch {
         /// MAM layout file.
         #[arg(long, default_value = DEFAULT_LAYOUT)]
@@ -35,6 +35,9 @@ pub enum BenchCommand {
         /// Seed of the simulated dish.
         #[arg(long, default_value_t = 1)]
         seed: u64,
+        /// Rig file (every role simulated: virtual rig time).
+        #[arg(long, default_value = crate::cli::DEFAULT_RIG)]
+        rig: std::path::PathBuf,
     },
     /// The trajectory experiment of seed 000 IV-A on the simulated IMD rig: per-axis error and
     /// cross-axis jitter of the PnP baseline and of KF + BA.
@@ -75,7 +78,9 @@ pub enum BenchCommand {
 pub fn run(which: BenchCommand) -> anyhow::Result<()> {
     match which {
         BenchCommand::Ui { frames } => bench_ui(frames),
-        BenchCommand::Batch { layout, seed } => bench_batch(&resolve_shipped(&layout), seed),
+        BenchCommand::Batch { layout, seed, rig } => {
+            batch::run(&resolve_shipped(&rig), &resolve_shipped(&layout), seed)
+        }
         BenchCommand::Pose {
             steps,
             seed,
@@ -89,73 +94,6 @@ pub fn run(which: BenchCommand) -> anyhow::Result<()> {
             Ok(())
         }
     }
-}
-
-/// `bench batch`: one full run of the layout on the simulated rig, journalled to a temporary
-/// file, with its seed 001 figures and the kinematic lower bound.
-fn bench_batch(layout_path: &Path, seed: u64) -> anyhow::Result<()> {
-    use crate::workflow::batch::sim::{kinematic_lower_bound_s, sim_batch_rig};
-    use crate::workflow::batch::{BatchIo, RunLabels, run_batch, start_run};
-    let layout = MamLayout::load(layout_path)?;
-    let dir = tempfile_dir()?;
-    let mut journal = crate::store::Journal::open(&dir.join("bench.db"))?;
-    let mut sim = sim_batch_rig(&layout, seed, dir.join("images"));
-    let labels = RunLabels {
-        layout_path,
-        rig: "sim",
-        seed,
-        operator: "bench",
-    };
-    let job = start_run(
-        &mut journal,
-        layout.clone(),
-        &labels,
-        &mut sim.rig,
-        &sim.params,
-    )?;
-    let wall = Instant::now();
-    let io = BatchIo {
-        rig: &mut sim.rig,
-        frames: &mut sim.frames,
-        journal: &mut journal,
-        judge: &mut sim.judge,
-        report: &mut |_| {},
-    };
-    let summary = run_batch(&job, &sim.params, io, &crate::tasks::Cancel::never())?;
-    let wall_s = wall.elapsed().as_secs_f64();
-    let total = summary
-        .metrics
-        .total()
-        .ok_or_else(|| anyhow::anyhow!("the layout has no grooves"))?;
-    let bound = kinematic_lower_bound_s(total.n_total, sim.world.config(), &sim.params);
-    println!(
-        "{}: {} samples on the simulated rig (seed {seed}), virtual rig time",
-        layout.name, total.n_total
-    );
-    for row in &summary.metrics.rows {
-        println!(
-            "  N_total {:3}  T_total {:8.2} s  N_suc {:3}  R_suc {:6.2} %  T_suc {:5.2} s",
-            row.n_total,
-            row.t_total_s,
-            row.n_suc,
-            row.r_suc * 100.0,
-            row.t_suc_s
-        );
-    }
-    println!("T_suc: {:.2} s", total.t_suc_s);
-    println!("R_suc: {:.2} %", total.r_suc * 100.0);
-    println!("T_total: {:.2} s", total.t_total_s);
-    println!(
-        "kinematic lower bound: {bound:.2} s ({:.3} s per sample); T_total / bound = {:.3}",
-        bound / total.n_total as f64,
-        total.t_total_s / bound
-    );
-    println!(
-        "uncertain: {}; wall time of the simulation: {wall_s:.1} s",
-        summary.metrics.uncertain
-    );
-    let _ = std::fs::remove_dir_all(&dir);
-    Ok(())
 }
 
 /// Median and 90th percentile of `samples`, in ms.
@@ -173,30 +111,30 @@ pub fn median_p90_ms(samples: &mut [Duration]) -> (f64, f64) {
 
 fn bench_ui(frames: usize) -> anyhow::Result<()> {
     let layout_path = resolve_shipped(Path::new(DEFAULT_LAYOUT));
+    let rig_file = resolve_shipped(Path::new(crate::cli::DEFAULT_RIG));
     let layout = MamLayout::load(&layout_path)?;
-    let mut rig = SimRig::new(Arc::new(VirtualClock::default()), SimRigConfig::default());
-    let origin = rig.world.config().dish_origin_um;
-    let scene = Scene::generate(&layout, 1, &SceneOptions::default());
-    let model = CameraModel::default();
-    let (w, h) = (model.width, model.height);
-    let mut camera = SimCamera::new(
-        Arc::clone(&rig.world),
-        scene,
-        model,
-        Illumination::BrightField,
-    );
+    let mut opened = crate::runtime::headless::open_headless_rig(
+        &rig_file,
+        &layout,
+        1,
+        crate::workflow::InjectionPoints::holding([0.0; 3]),
+    )?;
+    let here = opened.rig.needle_um()?;
+    opened.rig.set_points(crate::workflow::InjectionPoints::holding(here));
+    let origin = opened.rig.stage_um()?;
     let wells: Vec<[f64; 2]> = layout.wells().map(|well| well.center_um).collect();
     let mut render = Vec::with_capacity(frames);
     let mut convert = Vec::with_capacity(frames);
+    let (mut w, mut h) = (0, 0);
     for i in 0..frames {
         let [x, y] = wells[i % wells.len()];
-        rig.stage.move_to_um(
-            [origin[0] + x, origin[1] + y],
-            &crate::tasks::Cancel::never(),
-        )?;
+        opened
+            .rig
+            .move_stage_to([origin[0] + x, origin[1] + y], &crate::tasks::Cancel::never())?;
         let t = Instant::now();
-        let frame = camera.grab()?;
+        let frame = opened.frames.frame_after(opened.rig.clock().now(), &crate::tasks::Cancel::never())?;
         render.push(t.elapsed());
+        (w, h) = (frame.image.cols(), frame.image.rows());
         let t = Instant::now();
         mat_to_color_image(&frame.image).map_err(anyhow::Error::msg)?;
         convert.push(t.elapsed());
@@ -212,9 +150,9 @@ fn bench_ui(frames: usize) -> anyhow::Result<()> {
 
     let dir = tempfile_dir()?;
     let options = AppOptions {
-        rig: SimRigOptions {
+        rig: RigStartOptions {
             layout_path,
-            rig_file: resolve_shipped(Path::new(crate::cli::DEFAULT_RIG)),
+            rig_file,
             seed: 1,
             illumination: Illumination::BrightField,
             virtual_clock: false,
@@ -222,6 +160,7 @@ fn bench_ui(frames: usize) -> anyhow::Result<()> {
             pty_simulators: None,
             journal_path: dir.join("journal.db"),
             run_images: dir.join("runs"),
+            objective: crate::workflow::DEFAULT_OBJECTIVE.into(),
         },
         users_path: dir.join("users.toml"),
         picture_folder: dir.join("pictures"),
@@ -257,7 +196,8 @@ fn bench_ui(frames: usize) -> anyhow::Result<()> {
     Ok(())
 }
 
-fn tempfile_dir() -> std::io::Result<std::path::PathBuf> {
+/// A fresh folder under the system's temporary folder for one benchmark process.
+pub(crate) fn tempfile_dir() -> std::io::Result<std::path::PathBuf> {
     let dir = std::env::temp_dir().join(format!("microinject-bench-{}", std::process::id()));
     std::fs::create_dir_all(&dir)?;
     Ok(dir)

@@ -2,7 +2,7 @@
 
 use crate::app::{AppOptions, MicroinjectApp};
 use crate::auth::{UserCommand, default_users_path, run_user_command};
-use crate::runtime::SimRigOptions;
+use crate::runtime::RigStartOptions;
 use crate::sim::Illumination;
 use clap::{Parser, Subcommand, ValueEnum};
 use std::path::{Path, PathBuf};
@@ -104,8 +104,11 @@ pub enum Command {
         stride: usize,
     },
     /// Auto microinjection of a whole layout without a window (seed 001 Fig. 6), journalled
-    /// and resumable.
+    /// and resumable; needs a user (password on stdin) and a calibrated rig with B taught.
     Batch(BatchArgs),
+    /// Set a rig up without a window: visual calibration of the pixel scale, then injection
+    /// point B found in the image; both stored in the journal for the rig and objective.
+    Calibrate(RigArgs),
     /// Headless benchmarks.
     Bench {
         #[command(subcommand)]
@@ -119,24 +122,63 @@ pub enum Command {
     },
 }
 
-/// Options of `batch`.
+/// The rig, layout, journal and user of a headless command.
 #[derive(clap::Args, Debug, Clone)]
-pub struct BatchArgs {
+pub struct RigArgs {
     /// MAM layout file.
     #[arg(long, default_value = DEFAULT_LAYOUT)]
     pub layout: PathBuf,
-    /// `sim`, or a rig file whose roles all use the simulated drivers.
-    #[arg(long, default_value = "sim")]
-    pub rig: String,
-    /// Resume an interrupted run: its id, or `last`.
-    #[arg(long)]
-    pub resume: Option<String>,
+    /// Rig file (`layouts/rig-*.toml`; every role simulated: virtual rig time).
+    #[arg(long, default_value = DEFAULT_RIG)]
+    pub rig: PathBuf,
     /// Journal (SQLite); default $XDG_DATA_HOME/microinject/journal.db.
     #[arg(long)]
     pub journal: Option<PathBuf>,
     /// Seed of the simulated dish.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
+    /// The objective whose calibration and point B are used.
+    #[arg(long, default_value = crate::workflow::DEFAULT_OBJECTIVE)]
+    pub objective: String,
+    /// Who runs it; the password is read from standard input.
+    #[arg(long)]
+    pub user: String,
+    /// Users file; default as for the app.
+    #[arg(long)]
+    pub users: Option<PathBuf>,
+}
+
+impl RigArgs {
+    /// The headless rig these arguments name.
+    pub fn headless_rig(&self) -> crate::runtime::headless::HeadlessRig {
+        crate::runtime::headless::HeadlessRig {
+            rig_file: resolve_shipped(&self.rig),
+            layout: resolve_shipped(&self.layout),
+            seed: self.seed,
+            journal: self.journal.clone().unwrap_or_else(default_journal),
+            objective: self.objective.clone(),
+        }
+    }
+
+    /// Log `--user` in with the password on the first line of standard input.
+    pub fn log_in(&self) -> anyhow::Result<crate::auth::Session> {
+        let users = self.users.clone().unwrap_or_else(default_users_path);
+        let mut password = String::new();
+        std::io::stdin().read_line(&mut password)?;
+        let password = password.trim_end_matches(['\n', '\r']);
+        Ok(crate::auth::log_in_headless(&users, &self.user, password)?)
+    }
+}
+
+/// Options of `batch`.
+#[derive(clap::Args, Debug, Clone)]
+pub struct BatchArgs {
+    /// Rig, layout, journal, user.
+    #[command(flatten)]
+    pub rig: RigArgs,
+    /// Resume an interrupted run: its id, or `last`.
+    #[arg(long)]
+    pub resume: Option<String>,
     /// Real milliseconds slept after each physical step (stretches a virtual-time run).
     #[arg(long, default_value_t = 0)]
     pub pace_ms: u64,
@@ -212,9 +254,21 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
             Ok(())
         }
         Some(Command::Batch(args)) => run_batch_command(&args),
+        Some(Command::Calibrate(args)) => {
+            let session = args.log_in()?;
+            let (scale, points) =
+                crate::runtime::headless::calibrate_headless(&args.headless_rig(), &session.user)?;
+            let [[a, b], [c, d]] = scale.0;
+            let [x, y, z] = points.injection_point_um;
+            println!(
+                "stage from pixel [[{a:.4}, {b:.4}], [{c:.4}, {d:.4}]] µm/px; injection point B ({x:.1}, {y:.1}, {z:.1}) µm; stored by {}",
+                session.user
+            );
+            Ok(())
+        }
         Some(Command::Bench { which }) => crate::bench::run(which),
         Some(Command::SimDevices { link_dir }) => {
-            crate::devices::serial_sim::run_sim_devices(link_dir.as_deref())
+            crate::sim::pty::run_sim_devices(link_dir.as_deref())
         }
     }
 }
@@ -223,7 +277,7 @@ impl GuiArgs {
     /// The app's start options.
     pub fn app_options(&self) -> AppOptions {
         AppOptions {
-            rig: SimRigOptions {
+            rig: RigStartOptions {
                 layout_path: resolve_shipped(&self.layout),
                 rig_file: resolve_shipped(&self.rig),
                 pty_simulators: self.pty_simulators.clone(),
@@ -236,6 +290,7 @@ impl GuiArgs {
                 },
                 virtual_clock: false,
                 max_fps: 30.0,
+                objective: crate::workflow::DEFAULT_OBJECTIVE.into(),
             },
             users_path: self.users.clone().unwrap_or_else(default_users_path),
             picture_folder: self.pictures.clone().unwrap_or_else(default_picture_folder),
@@ -291,8 +346,8 @@ fn run_replay_pose(args: &ReplayArgs) -> anyhow::Result<()> {
 }
 
 fn run_batch_command(args: &BatchArgs) -> anyhow::Result<()> {
+    use crate::runtime::headless::{HeadlessOptions, Resume, run_headless};
     use crate::workflow::batch::BatchEvent;
-    use crate::workflow::batch::headless::{HeadlessOptions, Resume, run_headless};
     let resume = match args.resume.as_deref() {
         None => None,
         Some("last") => Some(Resume::Last),
@@ -300,22 +355,14 @@ fn run_batch_command(args: &BatchArgs) -> anyhow::Result<()> {
             anyhow::anyhow!("--resume {id}: expected a run id or `last`")
         })?)),
     };
-    let journal = args
-        .journal
-        .clone()
-        .unwrap_or_else(|| xdg_dir("XDG_DATA_HOME", ".local/share").join("journal.db"));
-    if let Some(dir) = journal.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir)?;
-    }
+    let session = args.rig.log_in()?;
+    let rig = args.rig.headless_rig();
     let options = HeadlessOptions {
-        layout: resolve_shipped(&args.layout),
-        rig: args.rig.clone(),
         resume,
-        images: journal.with_extension("images"),
-        journal,
-        seed: args.seed,
+        images: rig.journal.with_extension("images"),
+        rig,
         pace: std::time::Duration::from_millis(args.pace_ms),
-        operator: std::env::var("USER").unwrap_or_else(|_| "unknown".into()),
+        operator: session.user,
     };
     let bar = indicatif::ProgressBar::new(0).with_style(indicatif::ProgressStyle::with_template(
         "{bar:40} {pos}/{len} grooves {msg}",
@@ -348,7 +395,7 @@ fn run_batch_command(args: &BatchArgs) -> anyhow::Result<()> {
         );
     }
     if let Some(csv) = &args.csv {
-        let journal = crate::store::Journal::open(&options.journal)?;
+        let journal = crate::store::Journal::open(&options.rig.journal)?;
         crate::store::export::write_run_csv(&journal, summary.run, summary.group, csv)?;
     }
     Ok(())

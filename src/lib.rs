@@ -20,6 +20,7 @@ pub mod cli;
 pub mod devices;
 pub mod layout;
 pub mod replay;
+pub mod rig;
 pub mod runtime;
 pub mod sim;
 pub mod store;

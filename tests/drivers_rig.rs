@@ -4,12 +4,12 @@
 //! up front.
 
 use microinject::devices::drivers::nanoject::SerialLine;
-use microinject::devices::drivers::rig::open_rig;
-use microinject::devices::drivers::rig_file::{
+use microinject::rig::open_rig;
+use microinject::rig::file::{
     CameraSpec, InjectorSpec, ManipulatorDriver, RigError, RigFile, StageDriver,
 };
-use microinject::devices::serial_sim::SimDevices;
-use microinject::devices::sim::{SimRig, SimRigConfig};
+use microinject::sim::pty::SimDevices;
+use microinject::sim::devices::{SimRig, SimRigConfig};
 use microinject::devices::{AxisLimits, DeviceError, MoveSpeed};
 use microinject::tasks::Cancel;
 use std::path::{Path, PathBuf};

@@ -2,7 +2,7 @@
 //! garbage, truncated reply, drive not connected), and simulator quirks seen on the raw wire.
 
 use microinject::devices::drivers::sutter_mpc200::{Mpc200, Mpc200Config};
-use microinject::devices::serial_sim::Fault;
+use microinject::sim::pty::Fault;
 use microinject::devices::{DeviceError, Manipulator, MoveSpeed, XyStage};
 use microinject::tasks::Cancel;
 use std::io::{Read, Write};

@@ -2,7 +2,7 @@
 //! that a task on the motion worker cannot bypass them.
 
 use microinject::devices::MoveSpeed;
-use microinject::devices::sim::{SimRig, SimRigConfig, SimWorld};
+use microinject::sim::devices::{SimRig, SimRigConfig, SimWorld};
 use microinject::tasks::{Cancel, Event, TaskBoard, TaskContext};
 use microinject::workflow::manual::{self, PUNCTURE_SPEED};
 use microinject::workflow::rig::WorkflowError;

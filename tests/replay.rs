@@ -5,6 +5,10 @@
 use std::path::Path;
 use std::process::Command;
 
+#[path = "common/screenshots.rs"]
+mod screenshots;
+use screenshots::screenshot_dir;
+
 fn bin() -> Command {
     Command::new(env!("CARGO_BIN_EXE_microinject"))
 }
@@ -85,7 +89,7 @@ fn replay_over_the_shipped_samples_writes_one_record_per_image() {
     assert!(hits >= 9, "{hits}/10 sample frames hit");
     let overlay = overlays.join("frame-006.png");
     assert!(overlay.exists(), "one overlay per image");
-    std::fs::copy(&overlay, root().join("screenshots/replay-overlay.png")).unwrap();
+    std::fs::copy(&overlay, screenshot_dir().join("replay-overlay.png")).unwrap();
 }
 
 #[test]

@@ -1,8 +1,8 @@
 //! The simulated microscope camera on the simulated rig: what it shows follows the stage,
 //! the manipulator, the focus and the illumination (seed 001 Fig. 7).
 
-use microinject::devices::sim::camera::SimCamera;
-use microinject::devices::sim::{SimRig, SimRigConfig};
+use microinject::sim::devices::camera::SimCamera;
+use microinject::sim::devices::{SimRig, SimRigConfig};
 use microinject::devices::{Camera, Manipulator, MoveSpeed, XyStage};
 use microinject::layout::{MamLayout, SampleKind};
 use microinject::sim::{CameraModel, Illumination, Scene, SceneOptions};

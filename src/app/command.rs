@@ -32,7 +32,7 @@ pub enum Command {
     ShowLive,
     /// Choose the picture folder with a dialog.
     BrowseFolder,
-    /// Move the (simulated) microscope focus, µm from the agarose surface.
+    /// Move the microscope focus, µm from the agarose surface (where a driver can).
     SetFocus(f64),
     /// Switch the (simulated) illumination.
     SetIllumination(Illumination),
@@ -46,6 +46,12 @@ pub enum Command {
     SaveVisionParams,
     /// Visual calibration of pixel → stage µm (issue 5 item 2).
     VisualCalibration,
+    /// Store the needle's position as injection point B (Teach B).
+    TeachInjectionPoint,
+    /// Teach B by vision (Find needle tip).
+    FindInjectionPoint,
+    /// The operator's inspection of an injected groove: (run, (M, N), injected or failed).
+    ConfirmSuccess(crate::store::RunId, (u32, u32), bool),
     /// Start Auto microinjection of the whole layout (seed 001 Fig. 6).
     AutoMicroinjection,
     /// Resume an interrupted run from the journal.

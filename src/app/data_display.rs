@@ -1,5 +1,6 @@
-//! Region 3 of seed 001 Fig. 3a: data display — stage and needle coordinates, the current well
-//! (row M, column N), counts and rates.
+//! Region 3 of seed 001 Fig. 3a: data display — stage and needle coordinates as the devices
+//! report them (and where a move in progress is heading), the current well (row M, column N),
+//! counts and rates.
 
 use egui::Ui;
 
@@ -8,8 +9,14 @@ use egui::Ui;
 pub struct DataSnapshot {
     /// Stage position, µm.
     pub stage_um: Option<[f64; 2]>,
+    /// Where the stage is heading, while a move is in progress.
+    pub stage_target_um: Option<[f64; 2]>,
     /// Needle (manipulator) position, µm.
     pub needle_um: Option<[f64; 3]>,
+    /// Where the needle is heading, while a move is in progress.
+    pub needle_target_um: Option<[f64; 3]>,
+    /// The newest device error, in the device's words.
+    pub device_error: Option<String>,
     /// Row M and column N of the groove nearest the optical axis, with its sample kind.
     pub well: Option<(u32, u32, String)>,
     /// Standby point A in force, µm (seed 001 Fig. 7a, blue dot).
@@ -52,12 +59,22 @@ impl DataDisplay {
                     "Stage X, Y",
                     d.stage_um.map(|[x, y]| format!("{x:.1}, {y:.1} µm")),
                 );
+                if let Some([x, y]) = d.stage_target_um {
+                    row(ui, "Stage moving to", Some(format!("{x:.1}, {y:.1} µm")));
+                }
                 row(
                     ui,
                     "Needle X, Y, Z",
                     d.needle_um
                         .map(|[x, y, z]| format!("{x:.1}, {y:.1}, {z:.1} µm")),
                 );
+                if let Some([x, y, z]) = d.needle_target_um {
+                    row(
+                        ui,
+                        "Needle moving to",
+                        Some(format!("{x:.1}, {y:.1}, {z:.1} µm")),
+                    );
+                }
                 row(
                     ui,
                     "Row M, column N",
@@ -86,6 +103,9 @@ impl DataDisplay {
                 row(ui, "Live view", Some(format!("{:.1} frames/s", d.live_fps)));
                 row(ui, "UI frame", Some(format!("{:.1} ms", d.ui_frame_ms)));
                 row(ui, "Rig time", Some(format!("{:.1} s", d.rig_time_s)));
+                if let Some(e) = &d.device_error {
+                    row(ui, "Last device error", Some(e.clone()));
+                }
             });
     }
 }

@@ -10,14 +10,15 @@ use super::running_status::RunningStatus;
 use crate::store::Outcome;
 use crate::tasks::{Event, LogLevel};
 use crate::vision::zebrafish::Outcome as Recognised;
+use crate::workflow::RigEvent;
 use crate::workflow::batch::BatchEvent;
-use crate::workflow::{RigEvent, Telemetry};
 use std::collections::VecDeque;
 use std::time::Instant;
 
 impl MicroinjectApp {
     pub(super) fn drain_events(&mut self) {
         let Some(rig) = &self.rig else { return };
+        let mut calibrated = None;
         for event in rig.events.try_iter() {
             if matches!(
                 event,
@@ -67,7 +68,20 @@ impl MicroinjectApp {
                         p.volume_nl, p.rate_nl_per_s
                     ),
                 ),
+                Event::Data(RigEvent::Taught(points)) => {
+                    let [x, y, z] = points.injection_point_um;
+                    s.push(
+                        LogLevel::Info,
+                        format!("Injection point B taught: ({x:.1}, {y:.1}, {z:.1}) µm"),
+                    );
+                    self.params.points = points;
+                    self.params.taught_b = true;
+                }
+                Event::Data(RigEvent::Calibrated(scale)) => calibrated = Some(scale),
             }
+        }
+        if let Some(scale) = calibrated {
+            self.calibrated(scale);
         }
     }
 
@@ -170,6 +184,16 @@ impl MicroinjectApp {
                 }
                 Background::Note(Ok(words)) => self.status.push(LogLevel::Info, words),
                 Background::Note(Err(e)) => self.status.push(LogLevel::Error, e),
+                Background::Inspected {
+                    run,
+                    well,
+                    success,
+                    metrics,
+                    words,
+                } => {
+                    self.status.push(LogLevel::Info, words);
+                    self.run_panel.inspected(run, well, success, metrics);
+                }
                 Background::Saved(Err(e)) => self
                     .status
                     .push(LogLevel::Error, format!("Snap failed: {e}")),
@@ -186,20 +210,13 @@ impl MicroinjectApp {
         d.live_fps = self.live_frames.len() as f64;
         d.ui_frame_ms = median(&self.frame_times_ms);
         let Some(rig) = &self.rig else { return };
-        d.stage_um = rig.world.stage_um();
-        d.needle_um = rig.world.needle_um();
-        d.rig_time_s = rig.world.clock().now().as_secs_f64();
-        d.well = d.stage_um.and_then(|s| {
-            let origin = rig.world.config().dish_origin_um;
-            let (m, n) = rig
-                .layout
-                .well_under_axis([s[0] - origin[0], s[1] - origin[1]])?;
-            let kind = rig
-                .layout
-                .kind_at(m, n)
-                .map_or("empty".into(), |k| k.to_string());
-            Some((m, n, kind))
-        });
+        let reports = rig.reports();
+        d.stage_um = reports.stage.map(|s| s.position_um);
+        d.stage_target_um = reports.stage.and_then(|s| s.moving_to_um);
+        d.needle_um = reports.needle.map(|n| n.position_um);
+        d.needle_target_um = reports.needle.and_then(|n| n.moving_to_um);
+        d.device_error = reports.last_error;
+        d.rig_time_s = rig.clock.now().as_secs_f64();
     }
 
     pub(super) fn record_frame_time(&mut self, started: Instant) {
@@ -219,6 +236,9 @@ fn batch_event(e: BatchEvent, s: &mut RunningStatus, d: &mut DataSnapshot, run: 
             total,
             done,
         } => {
+            if run.run != Some(id) {
+                run.samples.clear();
+            }
             run.run = Some(id);
             run.interrupted.retain(|r| *r != id);
             s.push(
@@ -241,6 +261,7 @@ fn batch_event(e: BatchEvent, s: &mut RunningStatus, d: &mut DataSnapshot, run: 
         } => {
             if outcome == Outcome::Injected {
                 d.injections += 1;
+                run.injected((m, n), success);
             }
             let judged = match success {
                 Some(true) => ", success",

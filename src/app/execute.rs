@@ -9,14 +9,11 @@ use super::parameters::illumination_name;
 use crate::runtime::grabber::mat_to_color_image;
 use crate::runtime::vision::RecognizeTask;
 use crate::tasks::LogLevel;
-use crate::workflow::Task;
 use crate::workflow::task::AutoRequest;
+use crate::workflow::{ManualTask, Task};
 use opencv::core::Mat;
 use opencv::prelude::MatTraitConst;
 use std::path::{Path, PathBuf};
-
-/// The objective / zoom setting calibrations are stored under (the simulated SZ61 camera).
-pub const CALIBRATED_OBJECTIVE: &str = "SZ61 (simulated camera)";
 
 impl MicroinjectApp {
     pub(super) fn execute(&mut self, command: Command, ctx: &egui::Context) {
@@ -34,6 +31,7 @@ impl MicroinjectApp {
                 if let Some(r) = &self.rig {
                     r.board.stop();
                 }
+                self.imd.stop();
                 self.vision.board.stop();
                 self.status.push(
                     LogLevel::Warn,
@@ -62,12 +60,14 @@ impl MicroinjectApp {
             Command::ShowLive => self.image.go_live(),
             Command::BrowseFolder => self.browse_folder(),
             Command::SetFocus(z) if logged_in => {
-                if let Some(r) = &self.rig {
-                    r.set_focus_um(z);
+                if let Some(m) = self.rig.as_ref().and_then(|r| r.microscope.as_ref()) {
+                    m.set_focus_um(z);
                 }
             }
             Command::SetIllumination(i) if logged_in => {
-                if self.rig.as_ref().is_some_and(|r| r.set_illumination(i)) {
+                let microscope = self.rig.as_ref().and_then(|r| r.microscope.as_ref());
+                if let Some(m) = microscope {
+                    m.set_dark_background(i == crate::sim::Illumination::DarkBackground);
                     let words = format!("Illumination: {}", illumination_name(i));
                     self.status.push(LogLevel::Info, words);
                 } else {
@@ -77,7 +77,9 @@ impl MicroinjectApp {
                 }
             }
             Command::SetFocus(_) | Command::SetIllumination(_) => {}
-            Command::ApplyInjector(s) => self.submit(Task::SetInjector(s), false),
+            Command::ApplyInjector(s) => {
+                self.submit(Task::Manual(ManualTask::SetInjector(s)), false)
+            }
             Command::Recognize => self.recognize(),
             Command::VisionParamsChanged => {
                 if !matches!(self.image.source, ViewSource::Live | ViewSource::Empty) {
@@ -88,13 +90,23 @@ impl MicroinjectApp {
             Command::AutoMicroinjection => self.auto_microinjection(None),
             Command::VisualCalibration => {
                 if let Some(session) = &self.session {
-                    let task = Task::VisualCalibration {
-                        objective: CALIBRATED_OBJECTIVE.into(),
-                        operator: session.user.clone(),
-                    };
-                    self.submit(task, false);
+                    let operator = session.user.clone();
+                    self.submit(Task::VisualCalibration { operator }, false);
                 }
             }
+            Command::TeachInjectionPoint => {
+                if let Some(session) = &self.session {
+                    let operator = session.user.clone();
+                    self.submit(Task::TeachInjectionPoint { operator }, false);
+                }
+            }
+            Command::FindInjectionPoint => {
+                if let Some(session) = &self.session {
+                    let operator = session.user.clone();
+                    self.submit(Task::FindInjectionPoint { operator }, false);
+                }
+            }
+            Command::ConfirmSuccess(run, well, success) => self.confirm_success(run, well, success),
             Command::ResumeRun(run) => self.auto_microinjection(Some(run)),
             Command::ExportRunCsv(run) => self.export_run_csv(run),
             Command::SaveSurvivors(run, n_sur) => self.save_survivors(run, n_sur),
@@ -136,6 +148,36 @@ impl MicroinjectApp {
         });
     }
 
+    /// Record the operator's inspection of groove `well` of run `run`, in the background; the
+    /// run panel's metrics follow from the journal.
+    fn confirm_success(&mut self, run: crate::store::RunId, well: (u32, u32), success: bool) {
+        let Some(session) = &self.session else { return };
+        let (journal, by) = (self.journal_path.clone(), session.user.clone());
+        let group = self.rig.as_ref().map_or(11, |r| r.layout.columns as usize);
+        let tx = self.background.0.clone();
+        std::thread::spawn(move || {
+            let outcome = crate::store::Journal::open(&journal)
+                .and_then(|mut j| {
+                    j.set_success(run, well, success, &by)?;
+                    let attempts = j.attempts(run)?;
+                    let n_sur = j.run(run)?.n_sur;
+                    Ok(crate::workflow::metrics::run_metrics(&attempts, group, n_sur))
+                })
+                .map_err(|e| e.to_string());
+            let word = if success { "injected" } else { "failed" };
+            let _ = tx.send(match outcome {
+                Ok(metrics) => Background::Inspected {
+                    run,
+                    well,
+                    success,
+                    metrics,
+                    words: format!("Run {run} M = {}, N = {}: {word} (by {by})", well.0, well.1),
+                },
+                Err(e) => Background::Note(Err(e)),
+            });
+        });
+    }
+
     /// Record the survivors of run `run` (N_sur), in the background.
     fn save_survivors(&mut self, run: crate::store::RunId, n_sur: u32) {
         let Some(session) = &self.session else { return };
@@ -154,7 +196,7 @@ impl MicroinjectApp {
         if self.session.is_none() {
             return;
         }
-        if matches!(task, Task::Start { .. }) {
+        if matches!(task, Task::Manual(ManualTask::Start { .. })) {
             self.snapshot = DataSnapshot::default();
         }
         if let Some(r) = &self.rig {

@@ -1,13 +1,14 @@
 //! Region 1 of seed 001 Fig. 3a: system, vision and motion function buttons.
 
 use super::command::Command;
-use crate::workflow::{InjectionPoints, Task};
+use crate::workflow::{InjectionPoints, ManualTask, Task};
 use egui::{Button, Ui};
 
 /// Why a button is disabled, in the operator's words.
 pub const LOGIN_FIRST: &str = "Log in first: this needs an operator account.";
-/// Tooltip of the buttons whose work a later release delivers.
-pub const CALIBRATION_LATER: &str = "Not available yet: automatic pixel-to-stage calibration comes with the batch-injection release (issue 5).";
+/// Why Auto microinjection is disabled before the rig is set up.
+pub const SET_UP_FIRST: &str =
+    "Set the rig up first: Visual calibration, then Teach B or Find needle tip.";
 
 /// What the buttons need to know to draw themselves.
 #[derive(Clone, Copy, Debug)]
@@ -24,6 +25,10 @@ pub struct ButtonState {
     pub interrupted_run: Option<crate::store::RunId>,
     /// Standby and injection points in force.
     pub points: InjectionPoints,
+    /// Injection point B was taught for this rig and objective.
+    pub taught_b: bool,
+    /// A visual calibration is in force.
+    pub calibrated: bool,
     /// Stage jog step, µm.
     pub stage_step_um: f64,
     /// Needle jog step, µm.
@@ -63,7 +68,9 @@ fn system_ui(ui: &mut Ui, s: &ButtonState, commands: &mut Vec<Command>) {
         .on_disabled_hover_text(LOGIN_FIRST)
         .clicked()
     {
-        commands.push(Command::Submit(Task::Start { points: s.points }));
+        commands.push(Command::Submit(Task::Manual(ManualTask::Start {
+            points: s.points,
+        })));
     }
     if s.logged_in {
         if ui.button("Logout").clicked() {
@@ -109,6 +116,25 @@ fn vision_ui(ui: &mut Ui, s: &ButtonState, commands: &mut Vec<Command>) {
         commands.push(Command::VisualCalibration);
     }
     if ui
+        .add_enabled(s.logged_in && s.rig_ready, Button::new("Teach B"))
+        .on_hover_text("Store the needle position as injection point B: jog the tip onto the crosshair until it touches the agarose first.")
+        .on_disabled_hover_text(LOGIN_FIRST)
+        .clicked()
+    {
+        commands.push(Command::TeachInjectionPoint);
+    }
+    if ui
+        .add_enabled(
+            s.logged_in && s.rig_ready && s.calibrated,
+            Button::new("Find needle tip"),
+        )
+        .on_hover_text("Teach B by vision: find the tip in the image, bring it onto the crosshair and down to the agarose.")
+        .on_disabled_hover_text("Log in and run Visual calibration first.")
+        .clicked()
+    {
+        commands.push(Command::FindInjectionPoint);
+    }
+    if ui
         .add_enabled(s.has_image, Button::new("Visual recognition"))
         .on_hover_text(
             "Find the yolk (larva) or embryo centre in the image shown (seed 001 Fig. 1).",
@@ -122,10 +148,11 @@ fn vision_ui(ui: &mut Ui, s: &ButtonState, commands: &mut Vec<Command>) {
 
 fn motion_ui(ui: &mut Ui, s: &ButtonState, commands: &mut Vec<Command>) {
     let motion_ok = s.logged_in && s.rig_ready;
+    let set_up = s.taught_b && s.calibrated;
     if ui
-        .add_enabled(motion_ok, Button::new("Auto microinjection"))
+        .add_enabled(motion_ok && set_up, Button::new("Auto microinjection"))
         .on_hover_text("Recognise and inject every groove of the layout in serpentine order (seed 001 Fig. 5-6).")
-        .on_disabled_hover_text(LOGIN_FIRST)
+        .on_disabled_hover_text(if motion_ok { SET_UP_FIRST } else { LOGIN_FIRST })
         .clicked()
     {
         commands.push(Command::AutoMicroinjection);
@@ -157,15 +184,19 @@ fn motion_ui(ui: &mut Ui, s: &ButtonState, commands: &mut Vec<Command>) {
         .on_disabled_hover_text(LOGIN_FIRST)
         .clicked()
     {
-        commands.push(Command::Submit(Task::GoToStandby { points: s.points }));
+        commands.push(Command::Submit(Task::Manual(ManualTask::GoToStandby {
+            points: s.points,
+        })));
     }
     if ui
-        .add_enabled(motion_ok, Button::new("Go to injection B"))
+        .add_enabled(motion_ok && s.taught_b, Button::new("Go to injection B"))
         .on_hover_text("Needle from standby A to injection point B along the 45° diagonal.")
-        .on_disabled_hover_text(LOGIN_FIRST)
+        .on_disabled_hover_text(if motion_ok { "Teach B first." } else { LOGIN_FIRST })
         .clicked()
     {
-        commands.push(Command::Submit(Task::GoToInjection { points: s.points }));
+        commands.push(Command::Submit(Task::Manual(ManualTask::GoToInjection {
+            points: s.points,
+        })));
     }
 }
 
@@ -173,17 +204,17 @@ fn jog_ui(ui: &mut Ui, s: &ButtonState, commands: &mut Vec<Command>) {
     let ok = s.logged_in && s.rig_ready;
     let step = s.stage_step_um;
     let n = s.needle_step_um;
-    let mut jog = |ui: &mut Ui, label: &str, hint: &str, task: Task| {
+    let mut jog = |ui: &mut Ui, label: &str, hint: &str, task: ManualTask| {
         if ui
             .add_enabled(ok, Button::new(label))
             .on_hover_text(hint)
             .on_disabled_hover_text(LOGIN_FIRST)
             .clicked()
         {
-            commands.push(Command::Submit(task));
+            commands.push(Command::Submit(Task::Manual(task)));
         }
     };
-    let stage = |dx_um: f64, dy_um: f64| Task::JogStage {
+    let stage = |dx_um: f64, dy_um: f64| ManualTask::JogStage {
         dx_um,
         dy_um,
         points: s.points,
@@ -208,7 +239,7 @@ fn jog_ui(ui: &mut Ui, s: &ButtonState, commands: &mut Vec<Command>) {
                 ui,
                 &format!("Needle {label}"),
                 &hint,
-                Task::JogNeedle { d_um: d },
+                ManualTask::JogNeedle { d_um: d },
             );
         }
     });

@@ -15,11 +15,12 @@ use super::running_status::{RigState, RunningStatus};
 use super::vision_parameters::VisionParameters;
 use crate::auth::{Session, UserStore};
 use crate::runtime::vision::VisionWorker;
-use crate::runtime::{SimRigHandle, SimRigOptions};
-use crate::sim::CameraModel;
+use crate::devices::InjectorSettings;
+use crate::runtime::{RigHandle, RigStartOptions};
 use crate::tasks::LogLevel;
 use crate::vision::zebrafish::YolkParams;
 use crate::workflow::InjectionPoints;
+use crate::workflow::calibration::StageFromPixel;
 use crossbeam_channel::{Receiver, Sender};
 use egui::ColorImage;
 use opencv::core::Mat;
@@ -31,8 +32,8 @@ use std::time::Instant;
 /// How the app starts.
 #[derive(Clone, Debug)]
 pub struct AppOptions {
-    /// The simulated rig to run.
-    pub rig: SimRigOptions,
+    /// The rig to run (the simulated one by default).
+    pub rig: RigStartOptions,
     /// The users file.
     pub users_path: PathBuf,
     /// Where Snap saves and the picture list starts.
@@ -48,11 +49,25 @@ pub(super) enum Background {
     Saved(Result<PathBuf, String>),
     /// A journal operation's result in the operator's words.
     Note(Result<String, String>),
+    /// The operator's inspection of an injected groove was recorded.
+    Inspected {
+        run: crate::store::RunId,
+        well: (u32, u32),
+        success: bool,
+        metrics: crate::workflow::metrics::RunMetrics,
+        words: String,
+    },
 }
 
 /// The operator application.
 pub struct MicroinjectApp {
-    pub(super) rig: Option<SimRigHandle>,
+    pub(super) rig: Option<RigHandle>,
+    /// The rig being opened on a worker thread (ports, journal).
+    pub(super) connecting: Option<Receiver<Result<RigHandle, String>>>,
+    /// Pixel → stage µm of the newest visual calibration, if any.
+    pub(super) stage_from_pixel: Option<StageFromPixel>,
+    /// The recognition parameters came from the user's file (not rescaled on calibration).
+    pub(super) vision_params_from_file: bool,
     pub(super) vision: VisionWorker,
     pub(super) users: Result<UserStore, String>,
     pub(super) session: Option<Session>,
@@ -81,81 +96,39 @@ pub struct MicroinjectApp {
 }
 
 impl MicroinjectApp {
-    /// Start the rig and load the users and parameter files. Any may fail: the app still starts
-    /// and shows why.
+    /// Start opening the rig on a worker thread and load the users and parameter files. Any
+    /// may fail: the app still starts and shows why.
     pub fn new(options: &AppOptions) -> Self {
         let repaint = Arc::new(OnceLock::new());
-        let mut status = RunningStatus::default();
-        let rig = match SimRigHandle::start(&options.rig, Arc::clone(&repaint)) {
-            Ok(rig) => {
-                status.push(LogLevel::Info, format!("Rig started: {}", rig.layout.name));
-                for w in &rig.warnings {
-                    status.push(LogLevel::Warn, w.clone());
-                }
-                let n = &rig.names;
-                status.devices = vec![
-                    ("stage", n.stage.clone()),
-                    ("manipulator", n.manipulator.clone()),
-                    ("injector", n.injector.clone()),
-                    ("camera", n.camera.clone()),
-                ];
-                Some(rig)
-            }
-            Err(e) => {
-                status.state = RigState::Unavailable;
-                status.push(LogLevel::Error, format!("The rig could not start: {e}"));
-                None
-            }
+        let mut status = RunningStatus {
+            state: RigState::Connecting,
+            ..RunningStatus::default()
         };
+        let connecting = Some(start_rig(&options.rig, Arc::clone(&repaint)));
         let users = UserStore::load(&options.users_path).map_err(|e| e.to_string());
         if let Err(e) = &users {
             status.push(LogLevel::Error, format!("Login unavailable: {e}"));
         }
-        let camera = CameraModel::default();
-        let sim_defaults = || YolkParams {
-            um_per_px: camera.um_per_px,
-            ..YolkParams::default()
-        };
-        let yolk = if options.vision_config.exists() {
+        let vision_params_from_file = options.vision_config.exists();
+        let yolk = if vision_params_from_file {
             YolkParams::load(&options.vision_config).unwrap_or_else(|e| {
                 status.push(
                     LogLevel::Error,
                     format!("Recognition parameters not loaded, using defaults: {e}"),
                 );
-                sim_defaults()
+                YolkParams::default()
             })
         } else {
-            sim_defaults()
+            YolkParams::default()
         };
-        let mut run_panel = RunPanel::default();
-        match crate::store::Journal::open(&options.rig.journal_path)
-            .and_then(|j| j.interrupted_runs())
-        {
-            Ok(runs) => {
-                for r in &runs {
-                    status.push(
-                        LogLevel::Warn,
-                        format!(
-                            "Run {} was interrupted: Resume run {} continues it",
-                            r.id, r.id
-                        ),
-                    );
-                }
-                run_panel.interrupted = runs.iter().map(|r| r.id).collect();
-            }
-            Err(e) => status.push(LogLevel::Error, format!("Journal unavailable: {e}")),
-        }
-        let defaults = crate::devices::sim::SimRigConfig::default();
-        let mut params = match &rig {
-            Some(r) => Parameters::new(r.initial_points, r.initial_injector),
-            None => Parameters::new(
-                InjectionPoints::from_injection_point(defaults.needle_tip_at_axis_um),
-                defaults.injector_settings(),
-            ),
+        let run_panel = RunPanel::default();
+        let no_injector = InjectorSettings {
+            volume_nl: 0.0,
+            rate_nl_per_s: 0.0,
         };
+        let mut params = Parameters::new(InjectionPoints::holding([0.0; 3]), no_injector);
         params.illumination = options.rig.illumination;
-        let mut image = ImageDisplay::default();
-        image.um_per_px = Some(camera.um_per_px);
+        let image = ImageDisplay::default();
         let wake = Arc::clone(&repaint);
         let vision = VisionWorker::start(Some(Arc::new(move || {
             if let Some(ctx) = wake.get() {
@@ -163,7 +136,10 @@ impl MicroinjectApp {
             }
         })));
         Self {
-            rig,
+            rig: None,
+            connecting,
+            stage_from_pixel: None,
+            vision_params_from_file,
             vision,
             users,
             session: None,
@@ -207,9 +183,77 @@ impl MicroinjectApp {
         &self.snapshot
     }
 
-    /// The simulated rig, when it started.
-    pub fn rig(&self) -> Option<&SimRigHandle> {
+    /// The rig, once it started.
+    pub fn rig(&self) -> Option<&RigHandle> {
         self.rig.as_ref()
+    }
+
+    /// Take the rig from its worker once it is open, and show what the journal held for it.
+    fn receive_rig(&mut self) {
+        let Some(opened) = self.connecting.as_ref().and_then(|rx| rx.try_recv().ok()) else {
+            return;
+        };
+        self.connecting = None;
+        let rig = match opened {
+            Ok(rig) => rig,
+            Err(e) => {
+                self.status.state = RigState::Unavailable;
+                self.status
+                    .push(LogLevel::Error, format!("The rig could not start: {e}"));
+                return;
+            }
+        };
+        let status = &mut self.status;
+        status.state = RigState::Idle;
+        status.push(LogLevel::Info, format!("Rig started: {}", rig.layout.name));
+        for w in &rig.warnings {
+            status.push(LogLevel::Warn, w.clone());
+        }
+        let n = &rig.names;
+        status.devices = vec![
+            ("stage", n.stage.clone()),
+            ("manipulator", n.manipulator.clone()),
+            ("injector", n.injector.clone()),
+            ("camera", n.camera.clone()),
+        ];
+        for r in &rig.stored.interrupted {
+            status.push(
+                LogLevel::Warn,
+                format!("Run {} was interrupted: Resume run {} continues it", r.id, r.id),
+            );
+        }
+        self.run_panel.interrupted = rig.stored.interrupted.iter().map(|r| r.id).collect();
+        self.params.injector = rig.initial_injector;
+        match &rig.stored.taught {
+            Some(t) => {
+                self.params.points = InjectionPoints::from_injection_point(t.injection_point_um);
+                self.params.taught_b = true;
+            }
+            None => self.status.push(
+                LogLevel::Warn,
+                "Injection point B is not taught for this rig: Teach B or Find needle tip",
+            ),
+        }
+        match rig.stored.calibration {
+            Some(s) => self.calibrated(s),
+            None => self.status.push(
+                LogLevel::Warn,
+                "No visual calibration for this objective yet: run Visual calibration",
+            ),
+        }
+        self.rig = Some(rig);
+    }
+
+    /// A calibration is in force: the image scale and (unless the recognition parameters came
+    /// from the user's file) the recognition's size limits follow it.
+    pub(super) fn calibrated(&mut self, s: StageFromPixel) {
+        let [[a, b], [c, d]] = s.0;
+        let um_per_px = (a * d - b * c).abs().sqrt();
+        self.stage_from_pixel = Some(s);
+        self.image.um_per_px = Some(um_per_px);
+        if !self.vision_params_from_file {
+            self.vision_params.params.um_per_px = um_per_px;
+        }
     }
 
     /// The image display region (view source, recognition overlay).
@@ -247,6 +291,7 @@ impl MicroinjectApp {
         let started = Instant::now();
         let ctx = ui.ctx().clone();
         let _ = self.repaint.set(ctx.clone());
+        self.receive_rig();
         self.drain_events();
         self.drain_vision(&ctx);
         self.receive_frame(&ctx);
@@ -272,7 +317,7 @@ impl MicroinjectApp {
             self.execute(command, &ctx);
         }
         self.record_frame_time(started);
-        if matches!(self.status.state, RigState::Running(_)) {
+        if matches!(self.status.state, RigState::Running(_) | RigState::Connecting) {
             ctx.request_repaint_after(std::time::Duration::from_millis(50));
         }
     }
@@ -286,6 +331,8 @@ impl MicroinjectApp {
             has_image: self.displayed_bgr.is_some(),
             interrupted_run: self.run_panel.interrupted.first().copied(),
             points: self.params.points,
+            taught_b: self.params.taught_b,
+            calibrated: self.stage_from_pixel.is_some(),
             stage_step_um: self.params.stage_step_um,
             needle_step_um: self.params.needle_step_um,
         };
@@ -360,4 +407,21 @@ impl eframe::App for MicroinjectApp {
     fn ui(&mut self, ui: &mut egui::Ui, _frame: &mut eframe::Frame) {
         MicroinjectApp::ui(self, ui);
     }
+}
+
+/// Open the rig on a worker thread; its result arrives on the returned channel.
+fn start_rig(
+    options: &RigStartOptions,
+    repaint: Arc<OnceLock<egui::Context>>,
+) -> Receiver<Result<RigHandle, String>> {
+    let (tx, rx) = crossbeam_channel::bounded(1);
+    let options = options.clone();
+    std::thread::spawn(move || {
+        let started = RigHandle::start(&options, Arc::clone(&repaint)).map_err(|e| e.to_string());
+        let _ = tx.send(started);
+        if let Some(ctx) = repaint.get() {
+            ctx.request_repaint();
+        }
+    });
+    rx
 }

@@ -20,5 +20,4 @@ pub mod run_metrics;
 pub mod running_status;
 pub mod vision_parameters;
 
-pub use execute::CALIBRATED_OBJECTIVE;
 pub use main_window::{AppOptions, MicroinjectApp};

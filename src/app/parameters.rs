@@ -15,6 +15,8 @@ pub struct Parameters {
     pub needle_step_um: f64,
     /// Standby point A and injection point B.
     pub points: InjectionPoints,
+    /// B was taught on this rig (Teach B, Find needle tip, or stored in the journal).
+    pub taught_b: bool,
     /// Injector volume and rate.
     pub injector: InjectorSettings,
     /// Microscope focus of the simulated rig, µm from the agarose surface.
@@ -30,6 +32,7 @@ impl Parameters {
             stage_step_um: 500.0,
             needle_step_um: 100.0,
             points,
+            taught_b: false,
             injector,
             focus_um: 0.0,
             illumination: Illumination::BrightField,
@@ -49,6 +52,7 @@ impl Parameters {
             stage_step_um,
             needle_step_um,
             points,
+            taught_b,
             injector,
             focus_um,
             illumination,
@@ -69,7 +73,12 @@ impl Parameters {
             );
             ui.end_row();
             ui.label("Injection point B");
-            let b_changed = xyz_ui(ui, &mut points.injection_point_um);
+            let b_changed = if *taught_b {
+                xyz_ui(ui, &mut points.injection_point_um)
+            } else {
+                ui.weak("not taught: Teach B or Find needle tip");
+                false
+            };
             ui.end_row();
             if b_changed {
                 *points = InjectionPoints::from_injection_point(points.injection_point_um);
@@ -95,7 +104,7 @@ impl Parameters {
             if v.drag_stopped() || v.lost_focus() || r.drag_stopped() || r.lost_focus() {
                 commands.push(Command::ApplyInjector(*injector));
             }
-            ui.label("Focus (simulated)");
+            ui.label("Focus");
             if ui
                 .add(
                     DragValue::new(focus_um)
@@ -107,7 +116,7 @@ impl Parameters {
                 commands.push(Command::SetFocus(*focus_um));
             }
             ui.end_row();
-            let label = ui.label("Illumination (simulated)");
+            let label = ui.label("Illumination");
             let before = *illumination;
             egui::ComboBox::from_id_salt("illumination")
                 .selected_text(illumination_name(*illumination))

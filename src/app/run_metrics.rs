@@ -8,7 +8,19 @@ use crate::workflow::metrics::RunMetrics;
 use egui::{DragValue, Ui};
 use egui_plot::{Legend, Line, Plot, PlotPoints};
 
-/// The run shown, its metrics, and the survivors being entered.
+/// One injected groove of the run shown and its judgement (seed 001's inspection).
+#[derive(Clone, Debug, PartialEq)]
+pub struct InspectedSample {
+    /// Row M and column N.
+    pub well: (u32, u32),
+    /// Injected into the target or not, if judged.
+    pub success: Option<bool>,
+    /// Who judged: `auto` (the run's own check) or the operator.
+    pub by: String,
+}
+
+/// The run shown, its metrics, its injected grooves for inspection, and the survivors being
+/// entered.
 #[derive(Default)]
 pub struct RunPanel {
     /// The run shown (the newest started or resumed).
@@ -17,10 +29,72 @@ pub struct RunPanel {
     pub metrics: Option<RunMetrics>,
     /// Interrupted runs found in the journal at start, newest first.
     pub interrupted: Vec<RunId>,
+    /// The run's injected grooves, in the order they were injected.
+    pub samples: Vec<InspectedSample>,
     n_sur: u32,
 }
 
 impl RunPanel {
+    /// The run injected groove `well`, judged `success` by its own check.
+    pub fn injected(&mut self, well: (u32, u32), success: Option<bool>) {
+        self.samples.retain(|s| s.well != well);
+        self.samples.push(InspectedSample {
+            well,
+            success,
+            by: "auto".into(),
+        });
+    }
+
+    /// The operator's inspection of `well` in `run` was recorded; `metrics` follow from it.
+    pub fn inspected(
+        &mut self,
+        run: RunId,
+        well: (u32, u32),
+        success: bool,
+        metrics: RunMetrics,
+    ) {
+        if self.run != Some(run) {
+            return;
+        }
+        if let Some(s) = self.samples.iter_mut().find(|s| s.well == well) {
+            s.success = Some(success);
+            s.by = "operator".into();
+        }
+        self.metrics = Some(metrics);
+    }
+
+    /// The inspection list: each injected groove with its judgement and the operator's
+    /// Injected / Failed buttons (seed 001: success is confirmed by inspection).
+    fn inspection_ui(&mut self, ui: &mut Ui, run: RunId, logged_in: bool, commands: &mut Vec<Command>) {
+        egui::CollapsingHeader::new(format!("Inspection ({} injected)", self.samples.len()))
+            .id_salt("inspection")
+            .show(ui, |ui| {
+                egui::ScrollArea::vertical().max_height(160.0).show(ui, |ui| {
+                    for s in &self.samples {
+                        ui.horizontal(|ui| {
+                            let verdict = match s.success {
+                                Some(true) => "injected",
+                                Some(false) => "failed",
+                                None => "not judged",
+                            };
+                            ui.monospace(format!(
+                                "M = {:>2}, N = {:>2}: {verdict} ({})",
+                                s.well.0, s.well.1, s.by
+                            ));
+                            ui.add_enabled_ui(logged_in, |ui| {
+                                if ui.small_button("Injected").clicked() {
+                                    commands.push(Command::ConfirmSuccess(run, s.well, true));
+                                }
+                                if ui.small_button("Failed").clicked() {
+                                    commands.push(Command::ConfirmSuccess(run, s.well, false));
+                                }
+                            });
+                        });
+                    }
+                });
+            });
+    }
+
     /// Draw the Table 3 lines, the Fig. 8 charts and the export / survivors controls.
     pub fn ui(&mut self, ui: &mut Ui, logged_in: bool, commands: &mut Vec<Command>) {
         let Some(run) = self.run else {
@@ -90,6 +164,7 @@ impl RunPanel {
                 .x_axis_label("samples")
                 .show(&mut cols[1], |p| p.line(Line::new("T_total (s)", times)));
         });
+        self.inspection_ui(ui, run, logged_in, commands);
         ui.horizontal(|ui| {
             if ui.button("Export CSV").clicked() {
                 commands.push(Command::ExportRunCsv(run));

@@ -15,6 +15,8 @@ pub enum RigState {
     Idle,
     /// Running the task with this label.
     Running(String),
+    /// The rig is being opened (ports, journal) on a worker thread.
+    Connecting,
     /// The rig could not be started.
     Unavailable,
 }
@@ -62,6 +64,10 @@ impl RunningStatus {
             RigState::Running(label) => {
                 (format!("Running: {label}"), Color32::from_rgb(230, 180, 60))
             }
+            RigState::Connecting => (
+                "Connecting to the rig…".to_string(),
+                Color32::from_rgb(200, 160, 40),
+            ),
             RigState::Unavailable => (
                 "Rig unavailable".to_string(),
                 Color32::from_rgb(220, 70, 70),

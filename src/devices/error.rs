@@ -37,6 +37,15 @@ pub enum DeviceError {
         operation: &'static str,
         reason: String,
     },
+    /// A move begun by `start_move_to_um` is still running and the device cannot do
+    /// `operation` meanwhile (the Sutter MPC-200 answers nothing but interrupt during a move,
+    /// PROTOCOLS.md); nothing was sent.
+    #[error("{device}: {operation}: busy: {reason}")]
+    Busy {
+        device: String,
+        operation: &'static str,
+        reason: String,
+    },
     /// Any other failure, with the device's own words where it gave some.
     #[error("{device}: {operation} failed: {reason}")]
     Failed {
@@ -67,6 +76,12 @@ pub enum DeviceError {
         command: &'static str,
         drive: u8,
     },
+}
+
+impl crate::tasks::StopAware for DeviceError {
+    fn is_stop(&self) -> bool {
+        matches!(self, DeviceError::Cancelled { .. })
+    }
 }
 
 impl DeviceError {

@@ -6,16 +6,28 @@ pub mod cameras;
 pub mod clock;
 pub mod drivers;
 pub mod error;
+pub mod kinematics;
 pub mod limits;
-pub mod serial_sim;
-pub mod sim;
+pub mod telemetry;
 
 pub use clock::{Clock, RealClock, VirtualClock};
 pub use error::DeviceError;
 pub use limits::AxisLimits;
+pub use telemetry::{DeviceReports, Telemetry};
 
 use crate::tasks::Cancel;
 use opencv::core::Mat;
+
+/// Top speed and acceleration of a motion device's axes, as the device (its data sheet or its
+/// own velocity parameters) gives them: the kinematic lower bound of a run is computed from
+/// these (seed 001 Table 3's T_total against first principles).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AxisKinematics {
+    /// Highest speed of one axis, µm/s.
+    pub vmax_um_s: f64,
+    /// Acceleration of one axis, µm/s² (`f64::INFINITY` when the ramps are not modelled).
+    pub accel_um_s2: f64,
+}
 
 /// The motorized XY stage that carries the dish (seed 001 Table 1: Thorlabs MLS203 on a BBD103).
 pub trait XyStage: Send {
@@ -25,22 +37,23 @@ pub trait XyStage: Send {
     fn position_um(&mut self) -> Result<[f64; 2], DeviceError>;
     /// Soft limits of the X and Y axes in µm.
     fn limits_um(&self) -> [AxisLimits; 2];
-    /// Move to an absolute position and return when there (or when `cancel` trips, after halting).
-    fn move_to_um(&mut self, target_um: [f64; 2], cancel: &Cancel) -> Result<(), DeviceError>;
+    /// Top speed and acceleration of each axis.
+    fn kinematics(&self) -> AxisKinematics;
+    /// Move to an absolute position and return when there (or when `cancel` trips, after
+    /// halting): [`XyStage::start_move_to_um`] then [`XyStage::wait_for_move`].
+    fn move_to_um(&mut self, target_um: [f64; 2], cancel: &Cancel) -> Result<(), DeviceError> {
+        self.start_move_to_um(target_um)?;
+        self.wait_for_move(cancel)
+    }
     /// Start a move and return at once, so another device can move meanwhile from the same
     /// thread (seed 001 Fig. 6 with overlap: the stage pre-positions while the needle rises).
-    /// Soft limits are checked before anything moves. Default: the blocking
-    /// [`XyStage::move_to_um`], for drivers without a non-blocking move.
-    fn start_move_to_um(&mut self, target_um: [f64; 2]) -> Result<(), DeviceError> {
-        self.move_to_um(target_um, &Cancel::never())
-    }
+    /// Soft limits are checked before anything moves.
+    fn start_move_to_um(&mut self, target_um: [f64; 2]) -> Result<(), DeviceError>;
     /// Wait until the move begun by [`XyStage::start_move_to_um`] has ended; on `cancel`, halt
-    /// and return `Cancelled`. Default: nothing to wait for.
-    fn wait_for_move(&mut self, cancel: &Cancel) -> Result<(), DeviceError> {
-        let _ = cancel;
-        Ok(())
-    }
-    /// Halt all motion at once.
+    /// at once and return `Cancelled`. Returns at once when no move is in progress.
+    fn wait_for_move(&mut self, cancel: &Cancel) -> Result<(), DeviceError>;
+    /// Halt all motion at once, also in the middle of a move begun by
+    /// [`XyStage::start_move_to_um`].
     fn halt(&mut self) -> Result<(), DeviceError>;
 }
 
@@ -62,35 +75,32 @@ pub trait Manipulator: Send {
     fn position_um(&mut self) -> Result<[f64; 3], DeviceError>;
     /// Soft limits of the X, Y and Z axes in µm.
     fn limits_um(&self) -> [AxisLimits; 3];
-    /// Move to an absolute position and return when there (or when `cancel` trips, after halting).
+    /// Top speed of each axis in a fast move and its acceleration.
+    fn kinematics(&self) -> AxisKinematics;
+    /// Move to an absolute position and return when there (or when `cancel` trips, after
+    /// halting): [`Manipulator::start_move_to_um`] then [`Manipulator::wait_for_move`].
     fn move_to_um(
         &mut self,
         target_um: [f64; 3],
         speed: MoveSpeed,
         cancel: &Cancel,
-    ) -> Result<(), DeviceError>;
+    ) -> Result<(), DeviceError> {
+        self.start_move_to_um(target_um, speed)?;
+        self.wait_for_move(cancel)
+    }
     /// Start a move and return at once (the needle retracts to standby A while the stage
     /// carries the next groove into view, seed 001 Fig. 6). Soft limits are checked before
-    /// anything moves. Default: the blocking [`Manipulator::move_to_um`].
-    fn start_move_to_um(
-        &mut self,
-        target_um: [f64; 3],
-        speed: MoveSpeed,
-    ) -> Result<(), DeviceError> {
-        self.move_to_um(target_um, speed, &Cancel::never())
-    }
+    /// anything moves.
+    fn start_move_to_um(&mut self, target_um: [f64; 3], speed: MoveSpeed)
+    -> Result<(), DeviceError>;
     /// Wait until the move begun by [`Manipulator::start_move_to_um`] has ended; on `cancel`,
-    /// halt and return `Cancelled`. Default: nothing to wait for.
-    fn wait_for_move(&mut self, cancel: &Cancel) -> Result<(), DeviceError> {
-        let _ = cancel;
-        Ok(())
-    }
+    /// halt at once and return `Cancelled`. Returns at once when no move is in progress.
+    fn wait_for_move(&mut self, cancel: &Cancel) -> Result<(), DeviceError>;
     /// True while a move begun by [`Manipulator::start_move_to_um`] is still running, so a
-    /// caller can watch the cameras during the move (seed 000 III-A). Default: never moving.
-    fn is_moving(&mut self) -> Result<bool, DeviceError> {
-        Ok(false)
-    }
-    /// Halt all motion at once.
+    /// caller can watch the cameras during the move (seed 000 III-A).
+    fn is_moving(&mut self) -> Result<bool, DeviceError>;
+    /// Halt all motion at once, also in the middle of a move begun by
+    /// [`Manipulator::start_move_to_um`].
     fn halt(&mut self) -> Result<(), DeviceError>;
 }
 
@@ -114,6 +124,15 @@ pub trait Injector: Send {
     /// Deliver one injection with the programmed settings; returns the delivered volume in nL
     /// once the device confirmed it. An interrupted injection is an error.
     fn inject(&mut self, cancel: &Cancel) -> Result<f64, DeviceError>;
+}
+
+/// The microscope's own controls where a driver can set them: the simulated microscope's
+/// focus knob and illumination. On a real rig these are set by hand and the role is absent.
+pub trait Microscope: Send + Sync {
+    /// Move the focal plane to `focus_um` above the agarose surface.
+    fn set_focus_um(&self, focus_um: f64);
+    /// Light the dish from below (bright field, `false`) or from the side (dark background).
+    fn set_dark_background(&self, dark: bool);
 }
 
 /// One camera frame: BGR 8-bit image and its capture time on the rig clock.

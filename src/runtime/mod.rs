@@ -1,11 +1,12 @@
-//! The running rig behind the UI: the task board with its motion worker, the camera grabber,
-//! and the telemetry the data display reads. The UI holds a [`RigHandle`] and never a device.
+//! The running rig behind the UI and the headless commands: the rig handle with its task board,
+//! motion worker and telemetry poller, the camera grabber, the vision worker, the IMD rig, and
+//! the headless batch and set-up.
 
-pub mod auto_run;
 pub mod grabber;
+pub mod headless;
 pub mod imd;
-pub mod sim_rig;
+pub mod rig;
 pub mod vision;
 
 pub use grabber::{Grabber, LiveFrame};
-pub use sim_rig::{SimRigHandle, SimRigOptions};
+pub use rig::{RigHandle, RigStartError, RigStartOptions, StoredSetup};

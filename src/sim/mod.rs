@@ -5,8 +5,12 @@
 
 pub mod camera_model;
 pub mod dataset;
+pub mod devices;
 pub mod imd;
 pub mod impurity;
+pub mod plugin;
+pub mod pty;
+pub mod referee;
 pub mod render;
 pub mod scene;
 pub mod specimen;

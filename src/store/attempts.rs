@@ -70,6 +70,11 @@ pub struct Attempt {
     pub volume_nl: Option<f64>,
     /// Judged or operator-confirmed success (None until known).
     pub success: Option<bool>,
+    /// Who judged it: `auto` (the run's own check) or the operator's name.
+    pub success_by: Option<String>,
+    /// How many times the groove was attempted (a groove that failed before the needle went
+    /// down is tried once more on resume).
+    pub tries: u32,
     /// Rig time of this groove's cycle, s (its share of seed 001 T_total).
     pub cycle_s: f64,
     /// Measured (real) recognition time in ms.
@@ -87,6 +92,8 @@ pub struct Completion {
     pub volume_nl: Option<f64>,
     /// Judged success, if known.
     pub success: Option<bool>,
+    /// Who judged it (`auto` for the run's own check).
+    pub success_by: Option<String>,
     /// Rig time of the groove's cycle, s.
     pub cycle_s: f64,
     /// Why it is uncertain, or empty.
@@ -94,13 +101,25 @@ pub struct Completion {
 }
 
 impl Journal {
-    /// Commit `attempt` as a new row (an intent before the puncture, or a final skipped/failed).
+    /// Commit `attempt` as the groove's row (an intent before the puncture, or a final
+    /// skipped/failed). A groove whose row says `failed` is attempted again over that row
+    /// (its `tries` count goes up); any other existing row is an error and stays as it was.
     pub fn insert_attempt(&mut self, run: RunId, a: &Attempt) -> Result<(), JournalError> {
         let r = self.conn.execute(
             "INSERT INTO attempts (run_id, seq, m, n, kind, outcome, target_u_px, target_v_px, \
              detection, image_path, stage_x_um, stage_y_um, volume_nl, success, cycle_s, \
-             detect_real_ms, note, started_unix_s) VALUES \
-             (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15, ?16, ?17, ?18)",
+             detect_real_ms, note, started_unix_s, success_by) VALUES \
+             (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15, ?16, ?17, ?18, \
+             ?19) ON CONFLICT (run_id, m, n) DO UPDATE SET outcome = excluded.outcome, \
+             target_u_px = excluded.target_u_px, target_v_px = excluded.target_v_px, \
+             detection = excluded.detection, image_path = excluded.image_path, \
+             stage_x_um = excluded.stage_x_um, stage_y_um = excluded.stage_y_um, \
+             volume_nl = excluded.volume_nl, success = excluded.success, \
+             cycle_s = attempts.cycle_s + excluded.cycle_s, \
+             detect_real_ms = excluded.detect_real_ms, note = excluded.note, \
+             started_unix_s = excluded.started_unix_s, success_by = excluded.success_by, \
+             finished_unix_s = NULL, tries = attempts.tries + 1 \
+             WHERE attempts.outcome = 'failed'",
             params![
                 run,
                 a.seq,
@@ -119,10 +138,18 @@ impl Journal {
                 a.cycle_s,
                 a.detect_real_ms,
                 a.note,
-                unix_now_s()
+                unix_now_s(),
+                a.success_by
             ],
         );
-        self.check("record an attempt", r).map(|_| ())
+        match self.check("record an attempt", r)? {
+            0 => Err(JournalError::AlreadyDone {
+                file: self.file.display().to_string(),
+                run,
+                well: (a.m, a.n),
+            }),
+            _ => Ok(()),
+        }
     }
 
     /// Complete groove (m, n) of `run` (its intent row) with `done`.
@@ -133,8 +160,9 @@ impl Journal {
         done: &Completion,
     ) -> Result<(), JournalError> {
         let r = self.conn.execute(
-            "UPDATE attempts SET outcome = ?4, volume_nl = ?5, success = ?6, cycle_s = ?7, \
-             note = ?8, finished_unix_s = ?9 WHERE run_id = ?1 AND m = ?2 AND n = ?3",
+            "UPDATE attempts SET outcome = ?4, volume_nl = ?5, success = ?6, \
+             cycle_s = cycle_s + ?7, note = ?8, finished_unix_s = ?9, success_by = ?10 \
+             WHERE run_id = ?1 AND m = ?2 AND n = ?3",
             params![
                 run,
                 m,
@@ -144,24 +172,35 @@ impl Journal {
                 done.success,
                 done.cycle_s,
                 done.note,
-                unix_now_s()
+                unix_now_s(),
+                done.success_by
             ],
         );
         self.check("complete an attempt", r).map(|_| ())
     }
 
-    /// Operator confirmation of success on a real rig (seed 001 N_suc).
+    /// The operator's inspection of an injected groove (seed 001 N_suc): injected or failed,
+    /// recorded with who said so; it replaces an automatic judgement.
     pub fn set_success(
         &mut self,
         run: RunId,
         (m, n): (u32, u32),
         success: bool,
+        by: &str,
     ) -> Result<(), JournalError> {
         let r = self.conn.execute(
-            "UPDATE attempts SET success = ?4 WHERE run_id = ?1 AND m = ?2 AND n = ?3",
-            params![run, m, n, success],
+            "UPDATE attempts SET success = ?4, success_by = ?5 WHERE run_id = ?1 AND m = ?2 \
+             AND n = ?3 AND outcome IN ('injected', ?6)",
+            params![run, m, n, success, by, Outcome::Uncertain.as_str()],
         );
-        self.check("confirm success", r).map(|_| ())
+        match self.check("confirm success", r)? {
+            0 => Err(JournalError::NotInjected {
+                file: self.file.display().to_string(),
+                run,
+                well: (m, n),
+            }),
+            _ => Ok(()),
+        }
     }
 
     /// Resolve every `intent` row of `run` to `uncertain` (on resume after a kill: the needle
@@ -183,7 +222,8 @@ impl Journal {
             .prepare(
                 "SELECT seq, m, n, kind, outcome, target_u_px, target_v_px, detection, \
                  image_path, stage_x_um, stage_y_um, volume_nl, success, cycle_s, \
-                 detect_real_ms, note FROM attempts WHERE run_id = ?1 ORDER BY seq",
+                 detect_real_ms, note, success_by, tries FROM attempts WHERE run_id = ?1 \
+                 ORDER BY seq",
             )
             .and_then(|mut s| {
                 s.query_map(params![run], |r| {
@@ -203,6 +243,8 @@ impl Journal {
                         cycle_s: r.get(13)?,
                         detect_real_ms: r.get(14)?,
                         note: r.get(15)?,
+                        success_by: r.get(16)?,
+                        tries: r.get(17)?,
                     })
                 })?
                 .collect::<Result<Vec<_>, _>>()

@@ -21,6 +21,34 @@ pub enum JournalError {
         #[source]
         source: rusqlite::Error,
     },
+    /// The journal's folder does not exist and could not be created.
+    #[error("journal {file}: cannot create its folder: {reason}")]
+    Folder {
+        /// The journal file.
+        file: String,
+        /// The file system's words.
+        reason: String,
+    },
+    /// The groove already has an outcome in this run; nothing was changed.
+    #[error("journal {file}: run {run} groove {well:?} already has an outcome")]
+    AlreadyDone {
+        /// The journal file.
+        file: String,
+        /// The run.
+        run: RunId,
+        /// (M, N).
+        well: (u32, u32),
+    },
+    /// Success can only be recorded for a groove that was injected (or may have been).
+    #[error("journal {file}: run {run} groove {well:?} was not injected")]
+    NotInjected {
+        /// The journal file.
+        file: String,
+        /// The run.
+        run: RunId,
+        /// (M, N).
+        well: (u32, u32),
+    },
     /// No run with this id.
     #[error("journal {file}: there is no run {run}")]
     NoSuchRun {
@@ -87,12 +115,23 @@ CREATE TABLE IF NOT EXISTS attempts (
     target_u_px REAL, target_v_px REAL, detection TEXT NOT NULL, image_path TEXT,
     stage_x_um REAL, stage_y_um REAL, volume_nl REAL, success INTEGER,
     cycle_s REAL NOT NULL, detect_real_ms REAL, note TEXT NOT NULL,
-    started_unix_s REAL NOT NULL, finished_unix_s REAL,
+    started_unix_s REAL NOT NULL, finished_unix_s REAL, success_by TEXT,
+    tries INTEGER NOT NULL DEFAULT 1,
     PRIMARY KEY (run_id, m, n));
 CREATE TABLE IF NOT EXISTS calibrations (
     id INTEGER PRIMARY KEY, objective TEXT NOT NULL, created_unix_s REAL NOT NULL,
     operator TEXT NOT NULL, stage_from_pixel TEXT NOT NULL);
+CREATE TABLE IF NOT EXISTS taught_points (
+    id INTEGER PRIMARY KEY, rig TEXT NOT NULL, objective TEXT NOT NULL,
+    created_unix_s REAL NOT NULL, operator TEXT NOT NULL, how TEXT NOT NULL,
+    b_x_um REAL NOT NULL, b_y_um REAL NOT NULL, b_z_um REAL NOT NULL);
 ";
+
+/// Columns added to `attempts` after the first release, added to older journals on open.
+const ADDED_ATTEMPT_COLUMNS: [(&str, &str); 2] = [
+    ("success_by", "TEXT"),
+    ("tries", "INTEGER NOT NULL DEFAULT 1"),
+];
 
 /// Seconds since the Unix epoch (0 if the system clock is before it).
 pub(super) fn unix_now_s() -> f64 {
@@ -102,9 +141,15 @@ pub(super) fn unix_now_s() -> f64 {
 }
 
 impl Journal {
-    /// Open (creating if needed) the journal at `path`, in WAL mode.
+    /// Open (creating it and its folder if needed) the journal at `path`, in WAL mode.
     pub fn open(path: &Path) -> Result<Self, JournalError> {
         let file = path.to_path_buf();
+        if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+            std::fs::create_dir_all(dir).map_err(|e| JournalError::Folder {
+                file: path.display().to_string(),
+                reason: e.to_string(),
+            })?;
+        }
         let conn = Connection::open(path).map_err(|source| JournalError::Sqlite {
             file: path.display().to_string(),
             operation: "open",
@@ -122,7 +167,24 @@ impl Journal {
                 journal.conn.execute_batch(SCHEMA)
             });
         journal.check("create the schema", setup)?;
+        journal.add_missing_columns()?;
         Ok(journal)
+    }
+
+    /// Bring a journal written by an older version up to the current `attempts` columns.
+    fn add_missing_columns(&self) -> Result<(), JournalError> {
+        let names = self.conn.prepare("PRAGMA table_info(attempts)").and_then(|mut s| {
+            s.query_map([], |r| r.get::<_, String>(1))?
+                .collect::<Result<Vec<_>, _>>()
+        });
+        let names = self.check("read the attempts columns", names)?;
+        for (column, kind) in ADDED_ATTEMPT_COLUMNS {
+            if !names.iter().any(|n| n == column) {
+                let sql = format!("ALTER TABLE attempts ADD COLUMN {column} {kind}");
+                self.check("add a column", self.conn.execute_batch(&sql))?;
+            }
+        }
+        Ok(())
     }
 
     /// The journal file.

@@ -7,11 +7,14 @@
 //! |---|---|
 //! | [`journal`] | opening, schema, runs, parameters, calibrations, N_sur entry |
 //! | [`attempts`] | one row per groove: intent before the puncture, outcome after |
+//! | [`taught`] | injection point B taught per rig and objective |
 //! | [`export`] | CSV of a run's attempts and its Table 3 rows |
 
 pub mod attempts;
 pub mod export;
 pub mod journal;
+pub mod taught;
 
 pub use attempts::{Attempt, Completion, Outcome};
 pub use journal::{Journal, JournalError, NewRun, RunId, RunInfo};
+pub use taught::{TaughtBy, TaughtPoint};

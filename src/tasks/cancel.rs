@@ -51,6 +51,13 @@ impl Cancel {
     }
 }
 
+/// The one way to ask any error of a device, workflow or task whether it is Stop at work
+/// (the operator stopped it) rather than a failure.
+pub trait StopAware {
+    /// True when the operator's Stop ended the operation.
+    fn is_stop(&self) -> bool;
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -11,7 +11,7 @@ pub mod queue;
 pub mod worker;
 
 pub use board::TaskBoard;
-pub use cancel::{Cancel, StopSignal};
+pub use cancel::{Cancel, StopAware, StopSignal};
 pub use context::{Repaint, TaskContext};
 pub use error::{SpawnError, TaskError};
 pub use events::{Event, LogLevel};

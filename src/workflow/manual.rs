@@ -2,41 +2,28 @@
 //! go to injection B. Auto microinjection (Fig. 6) builds on the same rig operations.
 
 use crate::devices::MoveSpeed;
-use crate::tasks::{TaskContext, TaskError, TaskLabel};
+use crate::tasks::TaskContext;
 use crate::workflow::rig::WorkflowError;
-use crate::workflow::{InjectionPoints, RigDevices, RigEvent, Task};
+use crate::workflow::task::ManualTask;
+use crate::workflow::{InjectionPoints, RigDevices, RigEvent};
 
 /// Puncture speed for the 45° A → B diagonal: MPC-200 straight-line velocity step 15,
 /// (15 + 1) · 81.25 = 1300 µm/s on the longest axis.
 pub const PUNCTURE_SPEED: MoveSpeed = MoveSpeed::StraightLine { v: 15 };
 
-/// Run one task on the rig, reporting through `ctx`. Device and interlock errors become
-/// `TaskError::Failed` with the device's own words; Stop becomes `TaskError::Cancelled`.
+/// Run one manual task on the rig, reporting through `ctx`.
 pub fn execute(
-    task: &Task,
-    rig: &mut RigDevices,
-    ctx: &TaskContext<RigEvent>,
-) -> Result<(), TaskError> {
-    run(task, rig, ctx).map_err(|e| match e {
-        WorkflowError::Device(crate::devices::DeviceError::Cancelled { .. }) => {
-            TaskError::Cancelled
-        }
-        other => TaskError::Failed(other.to_string()),
-    })
-}
-
-fn run(
-    task: &Task,
+    task: &ManualTask,
     rig: &mut RigDevices,
     ctx: &TaskContext<RigEvent>,
 ) -> Result<(), WorkflowError> {
     let cancel = ctx.cancel();
     match task {
-        Task::Start { points } | Task::GoToStandby { points } => {
+        ManualTask::Start { points } | ManualTask::GoToStandby { points } => {
             rig.set_points(*points);
             go_to_standby(rig, *points, ctx)
         }
-        Task::JogStage {
+        ManualTask::JogStage {
             dx_um,
             dy_um,
             points,
@@ -45,7 +32,7 @@ fn run(
             let [x, y] = rig.stage_um()?;
             rig.move_stage_to([x + dx_um, y + dy_um], cancel)
         }
-        Task::JogNeedle { d_um } => {
+        ManualTask::JogNeedle { d_um } => {
             let [x, y, z] = rig.needle_um()?;
             rig.move_needle_to(
                 [x + d_um[0], y + d_um[1], z + d_um[2]],
@@ -53,7 +40,7 @@ fn run(
                 cancel,
             )
         }
-        Task::GoToInjection { points } => {
+        ManualTask::GoToInjection { points } => {
             rig.set_points(*points);
             if !is_at(rig.needle_um()?, points.standby_point_um) {
                 go_to_standby(rig, *points, ctx)?;
@@ -61,13 +48,10 @@ fn run(
             ctx.progress("needle from A to B along the 45° diagonal".into());
             rig.move_needle_to(points.injection_point_um, PUNCTURE_SPEED, cancel)
         }
-        Task::SetInjector(settings) => {
+        ManualTask::SetInjector(settings) => {
             rig.set_injector(*settings)?;
             ctx.send(RigEvent::InjectorProgrammed(*settings));
             Ok(())
-        }
-        Task::AutoMicroinjection(_) | Task::VisualCalibration { .. } => {
-            Err(WorkflowError::NotManual { task: task.label() })
         }
     }
 }

@@ -3,6 +3,7 @@
 
 pub mod batch;
 pub mod calibration;
+pub mod executor;
 pub mod frames;
 pub mod imd;
 pub mod manual;
@@ -13,5 +14,6 @@ pub mod safety;
 pub mod task;
 
 pub use points::InjectionPoints;
-pub use rig::{RigDevices, RigEvent, Telemetry};
-pub use task::Task;
+pub use executor::{DEFAULT_OBJECTIVE, RunEnv, execute};
+pub use rig::{RigDevices, RigEvent};
+pub use task::{ManualTask, Task};

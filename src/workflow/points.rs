@@ -26,6 +26,16 @@ impl InjectionPoints {
         }
     }
 
+    /// Points for a rig where B was never taught: both at the needle's position `needle_um`,
+    /// so the safe height is where the needle is now (the stage may move under it as it is,
+    /// and the needle cannot be sent lower while the stage moves).
+    pub fn holding(needle_um: [f64; 3]) -> Self {
+        Self {
+            injection_point_um: needle_um,
+            standby_point_um: needle_um,
+        }
+    }
+
     /// The lowest needle height (µm, manipulator z) at which the XY stage may move: halfway
     /// between the agarose surface at B and standby height A.
     pub fn safe_height_um(&self) -> f64 {

@@ -2,23 +2,15 @@
 //! are private, so a task cannot reach a device except through a checked operation.
 
 use crate::devices::{
-    Clock, DeviceError, Injector, InjectorSettings, Manipulator, MoveSpeed, RealClock, XyStage,
+    Clock, DeviceError, Injector, InjectorSettings, Manipulator, MoveSpeed, RealClock, Telemetry,
+    XyStage,
 };
-use crate::tasks::Cancel;
+use crate::tasks::{Cancel, StopAware};
 use crate::workflow::InjectionPoints;
 use crate::workflow::safety::{
     InterlockError, check_may_inject, check_needle_move, check_stage_may_move,
 };
 use std::sync::Arc;
-
-/// Positions the UI can show without touching a device: read from the simulated world, or
-/// from the newest status a real driver received.
-pub trait Telemetry: Send + Sync {
-    /// Stage position in µm, if known.
-    fn stage_um(&self) -> Option<[f64; 2]>;
-    /// Manipulator (needle) position in µm, if known.
-    fn needle_um(&self) -> Option<[f64; 3]>;
-}
 
 /// What the motion worker reports besides task progress.
 #[derive(Clone, Debug, PartialEq)]
@@ -29,6 +21,10 @@ pub enum RigEvent {
     Injected { volume_nl: f64 },
     /// Progress of Auto microinjection (M, N, A, B, C, outcomes, metrics).
     Batch(crate::workflow::batch::BatchEvent),
+    /// Injection point B was taught (and stored); standby A follows from it.
+    Taught(InjectionPoints),
+    /// A visual calibration was made (and stored).
+    Calibrated(crate::workflow::calibration::StageFromPixel),
 }
 
 /// An error of a workflow step: a device error or a refused motion.
@@ -40,10 +36,23 @@ pub enum WorkflowError {
     /// A safety interlock refused the motion; nothing moved.
     #[error(transparent)]
     Interlock(#[from] InterlockError),
-    /// A task that needs more than the devices (the batch workflow's journal and camera) was
-    /// given to the manual executor: a bug in the caller.
-    #[error("{task} is not a manual task (bug: it must run through the batch workflow)")]
-    NotManual { task: String },
+    /// After a stop or failure, a device could not be halted; the needle was still brought
+    /// back to standby A (or that failed too: `retract`).
+    #[error("{cause}; halting failed: {halt}{}", retract.as_ref().map(|r| format!("; retracting to standby A failed: {r}")).unwrap_or_default())]
+    HaltFailed {
+        /// What ended the work (the stop, or the first error).
+        cause: String,
+        /// The halt that failed.
+        halt: DeviceError,
+        /// The retraction's error, if it failed too.
+        retract: Option<Box<WorkflowError>>,
+    },
+}
+
+impl StopAware for WorkflowError {
+    fn is_stop(&self) -> bool {
+        matches!(self, WorkflowError::Device(e) if e.is_stop())
+    }
 }
 
 /// The stage, manipulator and injector, reachable only through interlocked operations. Moves
@@ -55,8 +64,11 @@ pub struct RigDevices {
     injector: Box<dyn Injector>,
     points: InjectionPoints,
     clock: Arc<dyn Clock>,
+    telemetry: Telemetry,
     stage_moving: bool,
-    needle_target_um: Option<[f64; 3]>,
+    /// Start and target of the needle move in flight: its z is known without asking the
+    /// manipulator, which cannot answer mid-move (the MPC-200 answers only when done).
+    needle_move_um: Option<([f64; 3], [f64; 3])>,
 }
 
 impl RigDevices {
@@ -73,14 +85,20 @@ impl RigDevices {
             injector,
             points,
             clock: Arc::new(RealClock::default()),
+            telemetry: Telemetry::new(),
             stage_moving: false,
-            needle_target_um: None,
+            needle_move_um: None,
         }
     }
 
     /// The same rig on `clock` (the simulated world's clock, so rig-time figures are virtual).
     pub fn with_clock(self, clock: Arc<dyn Clock>) -> Self {
         Self { clock, ..self }
+    }
+
+    /// The same rig reporting confirmed injections to `telemetry` (the one its roles report to).
+    pub fn with_telemetry(self, telemetry: Telemetry) -> Self {
+        Self { telemetry, ..self }
     }
 
     /// The rig clock.
@@ -103,9 +121,25 @@ impl RigDevices {
         self.stage.position_um()
     }
 
-    /// Needle (manipulator) position in µm.
+    /// Needle (manipulator) position in µm; waits for a needle move in flight to end first
+    /// (a manipulator cannot report its position mid-move).
     pub fn needle_um(&mut self) -> Result<[f64; 3], DeviceError> {
+        if self.needle_move_um.is_some() {
+            self.wait_needle(&Cancel::never()).map_err(|e| match e {
+                WorkflowError::Device(d) => d,
+                other => DeviceError::Failed {
+                    device: self.manipulator.name().to_string(),
+                    operation: "position",
+                    reason: other.to_string(),
+                },
+            })?;
+        }
         self.manipulator.position_um()
+    }
+
+    /// The stage's and the manipulator's top speeds and accelerations.
+    pub fn kinematics(&self) -> (crate::devices::AxisKinematics, crate::devices::AxisKinematics) {
+        (self.stage.kinematics(), self.manipulator.kinematics())
     }
 
     /// The injector's programmed settings.
@@ -126,8 +160,10 @@ impl RigDevices {
     /// Start a stage move, after checking the needle is at or above its safe height and, if it
     /// is moving, that its move ends there too.
     pub fn start_stage_move(&mut self, target_um: [f64; 2]) -> Result<(), WorkflowError> {
-        let needle_z_um = self.manipulator.position_um()?[2];
-        let target_z = self.needle_target_um.map(|t| t[2]);
+        let (needle_z_um, target_z) = match self.needle_move_um {
+            Some((from, to)) => (from[2], Some(to[2])),
+            None => (self.manipulator.position_um()?[2], None),
+        };
         check_stage_may_move(needle_z_um, target_z, self.points.safe_height_um())?;
         self.stage.start_move_to_um(target_um)?;
         self.stage_moving = true;
@@ -149,10 +185,10 @@ impl RigDevices {
         cancel: &Cancel,
     ) -> Result<(), WorkflowError> {
         if cancel.is_cancelled() {
-            return Err(WorkflowError::Device(DeviceError::Cancelled {
-                device: self.manipulator.name().to_string(),
-                operation: "move_to_um",
-            }));
+            return Err(WorkflowError::Device(DeviceError::cancelled(
+                self.manipulator.name(),
+                "move_to_um",
+            )));
         }
         self.start_needle_move(target_um, speed)?;
         self.wait_needle(cancel)
@@ -169,15 +205,22 @@ impl RigDevices {
             target_um[2],
             self.points.safe_height_um(),
         )?;
+        let from_um = match self.needle_move_um {
+            Some(_) => {
+                self.wait_needle(&Cancel::never())?;
+                self.manipulator.position_um()?
+            }
+            None => self.manipulator.position_um()?,
+        };
         self.manipulator.start_move_to_um(target_um, speed)?;
-        self.needle_target_um = Some(target_um);
+        self.needle_move_um = Some((from_um, target_um));
         Ok(())
     }
 
     /// Wait for the needle move in progress (halting it on `cancel`).
     pub fn wait_needle(&mut self, cancel: &Cancel) -> Result<(), WorkflowError> {
         let result = self.manipulator.wait_for_move(cancel);
-        self.needle_target_um = None;
+        self.needle_move_um = None;
         Ok(result?)
     }
 
@@ -189,7 +232,9 @@ impl RigDevices {
     /// Deliver one injection with the stage at rest; returns the confirmed volume in nL.
     pub fn inject(&mut self, cancel: &Cancel) -> Result<f64, WorkflowError> {
         check_may_inject(self.stage_moving)?;
-        Ok(self.injector.inject(cancel)?)
+        let volume = self.injector.inject(cancel)?;
+        self.telemetry.injected();
+        Ok(volume)
     }
 
     /// Halt the stage and the manipulator; both are tried even if the first fails.
@@ -197,7 +242,7 @@ impl RigDevices {
         let stage = self.stage.halt();
         let manipulator = self.manipulator.halt();
         self.stage_moving = false;
-        self.needle_target_um = None;
+        self.needle_move_um = None;
         stage.and(manipulator)
     }
 
@@ -214,10 +259,27 @@ impl RigDevices {
         self.move_needle_to(standby, speed, cancel)
     }
 
-    /// What Stop does to a run (issue 5 item 6): halt everything, then retract to standby
-    /// point A ([`Self::retract_to_standby`]) on a token the same Stop cannot cancel.
-    pub fn stop_and_retract(&mut self) -> Result<(), WorkflowError> {
-        self.halt_all()?;
-        self.retract_to_standby(&Cancel::never())
+    /// What Stop (or a failure) does to any work on the rig: halt everything, then, with the
+    /// needle below its safe height, retract it to standby point A
+    /// ([`Self::retract_to_standby`]) on a token the same Stop cannot cancel. The retraction
+    /// runs even when a halt failed; the failure is reported with `cause`.
+    pub fn stop_and_retract(&mut self, cause: &str) -> Result<(), WorkflowError> {
+        let halted = self.halt_all();
+        let needle_low = self
+            .manipulator
+            .position_um()
+            .map(|p| p[2] < self.points.safe_height_um());
+        let retracted = match needle_low {
+            Ok(false) => Ok(()),
+            Ok(true) | Err(_) => self.retract_to_standby(&Cancel::never()),
+        };
+        match (halted, retracted) {
+            (Ok(()), r) => r,
+            (Err(halt), r) => Err(WorkflowError::HaltFailed {
+                cause: cause.to_string(),
+                halt,
+                retract: r.err().map(Box::new),
+            }),
+        }
     }
 }

@@ -10,6 +10,10 @@ use microinject::sim::Illumination;
 use std::path::Path;
 use std::time::Instant;
 
+#[path = "screenshots.rs"]
+mod screenshots;
+pub use screenshots::screenshot_dir;
+
 pub const USER: &str = "alice";
 pub const PASSWORD: &str = "zebrafish-2dpf";
 
@@ -85,9 +89,7 @@ pub fn save(h: &mut Harness<'_, MicroinjectApp>, name: &str) {
     assert_eq!((image.width(), image.height()), (1600, 1000));
     let first = image.get_pixel(0, 0);
     assert!(image.pixels().any(|p| p != first), "{name} is blank");
-    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("screenshots")
-        .join(name);
+    let path = screenshot_dir().join(name);
     image.save(&path).expect("write screenshot");
     let written = std::fs::metadata(&path)
         .expect("the screenshot exists")

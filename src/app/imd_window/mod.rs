@@ -100,6 +100,7 @@ pub struct ImdWindow {
     pub open: bool,
     noise_seed: u64,
     rig: Option<ImdRigHandle>,
+    starting: Option<crossbeam_channel::Receiver<Result<ImdRigHandle, String>>>,
     start_error: Option<String>,
     views: ImdViews,
     estimate: Option<PoseEstimate>,
@@ -120,6 +121,7 @@ impl Default for ImdWindow {
             open: false,
             noise_seed: 1,
             rig: None,
+            starting: None,
             start_error: None,
             views: ImdViews::new([]),
             estimate: None,
@@ -202,9 +204,11 @@ impl ImdWindow {
     /// Drain the rig's events, then draw the window when open. Starts the rig on first open.
     /// `logged_in` enables the tasks that move the stage.
     pub fn ui(&mut self, ctx: &egui::Context, logged_in: bool) {
-        if self.open && self.rig.is_none() && self.start_error.is_none() {
+        if self.open && self.rig.is_none() && self.starting.is_none() && self.start_error.is_none()
+        {
             self.start_rig(ctx);
         }
+        self.receive_rig();
         self.drain_events();
         if !self.open {
             return;
@@ -224,12 +228,30 @@ impl ImdWindow {
         }
     }
 
+    /// Start the IMD rig on a worker thread; the window shows "connecting" until it is up.
     fn start_rig(&mut self, ctx: &egui::Context) {
         let wake = ctx.clone();
-        match ImdRigHandle::start_simulated(
-            self.noise_seed,
-            Some(Arc::new(move || wake.request_repaint())),
-        ) {
+        let seed = self.noise_seed;
+        let (tx, rx) = crossbeam_channel::bounded(1);
+        self.starting = Some(rx);
+        self.push_log(LogLevel::Info, "IMD rig connecting…".into());
+        std::thread::spawn(move || {
+            let repaint = wake.clone();
+            let started =
+                ImdRigHandle::start_simulated(seed, Some(Arc::new(move || repaint.request_repaint())))
+                    .map_err(|e| e.to_string());
+            let _ = tx.send(started);
+            wake.request_repaint();
+        });
+    }
+
+    /// Take the started rig (or why it did not start) once the worker is done.
+    fn receive_rig(&mut self) {
+        let Some(started) = self.starting.as_ref().and_then(|rx| rx.try_recv().ok()) else {
+            return;
+        };
+        self.starting = None;
+        match started {
             Ok(rig) => {
                 self.views = ImdViews::new(rig.pose_rig.cameras.iter().map(|c| c.name.clone()));
                 self.push_log(
@@ -244,6 +266,19 @@ impl ImdWindow {
                 self.start_error = Some(e);
             }
         }
+    }
+
+    /// The main window's Stop: cancel whatever the IMD rig runs and clear its queue.
+    pub fn stop(&mut self) {
+        if let Some(rig) = &self.rig {
+            rig.board.stop();
+            self.push_log(LogLevel::Info, "Stop pressed (main window)".into());
+        }
+    }
+
+    /// The rig is still starting on its worker.
+    pub fn connecting(&self) -> bool {
+        self.starting.is_some()
     }
 
     fn execute(&mut self, command: Command) {

@@ -1,5 +1,5 @@
 //! Real cameras (issue 4 item 8; PROTOCOLS.md "Cameras"). The simulated microscope camera is
-//! [`crate::devices::sim::camera`].
+//! [`crate::sim::devices::camera`].
 //!
 //! | module | what |
 //! |---|---|

@@ -6,14 +6,11 @@
 //! | [`sutter_mpc200`] | Sutter MPC-200 + MPC-385 | `Manipulator` | Sutter MPC-200 USB commands v1.10; ACQ4 |
 //! | [`thorlabs_apt`] | Thorlabs BBD103 + MLS203 | `XyStage` | Thorlabs APT protocol issue 20; pylablib |
 //! | [`nanoject`] | Drummond Nanoject III | `Injector` | trigger input only (no public command set) |
-//! | [`rig_file`], [`rig`] | rig description (layouts/rig-*.toml) | builds all four roles | issue 4 item 9 |
 //!
 //! RWD MM-500 and R-480 have no public protocol (PROTOCOLS.md) and no driver: a lab adds one by
 //! implementing [`crate::devices::Manipulator`] (MM-500) or [`crate::devices::Injector`].
 
 pub mod nanoject;
-pub mod rig;
-pub mod rig_file;
 pub mod sutter_mpc200;
 pub mod thorlabs_apt;
 pub mod transport;

@@ -5,8 +5,8 @@
 
 use super::world::ImdWorld;
 use crate::devices::limits::check_soft_limits;
-use crate::devices::sim::motion::Segment;
-use crate::devices::{AxisLimits, DeviceError, Manipulator, MoveSpeed};
+use crate::devices::kinematics::Segment;
+use crate::devices::{AxisKinematics, AxisLimits, DeviceError, Manipulator, MoveSpeed};
 use crate::tasks::Cancel;
 use std::sync::Arc;
 
@@ -46,6 +46,14 @@ impl Manipulator for SimImdStage {
 
     fn limits_um(&self) -> [AxisLimits; 3] {
         self.world.stage_config().limits_um
+    }
+
+    fn kinematics(&self) -> AxisKinematics {
+        let c = self.world.stage_config();
+        AxisKinematics {
+            vmax_um_s: c.vmax_um_s,
+            accel_um_s2: c.accel_um_s2,
+        }
     }
 
     fn move_to_um(

@@ -5,8 +5,8 @@
 use super::scene::ImdScene;
 use crate::devices::AxisLimits;
 use crate::devices::clock::Clock;
-use crate::devices::sim::motion::Segment;
-use crate::devices::sim::world::wait_on_clock;
+use crate::devices::kinematics::Segment;
+use crate::sim::devices::world::wait_on_clock;
 use crate::tasks::Cancel;
 use nalgebra::Vector3;
 use std::sync::{Arc, Mutex};

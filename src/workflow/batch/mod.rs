@@ -8,27 +8,23 @@
 //! | [`path`] | the serpentine order of Fig. 5 |
 //! | [`params`] | what a run needs: points, calibration, speeds, recognition, pacing |
 //! | [`events`] | progress for the UI: M, N, A, B, C, phase |
-//! | [`judge`] | success of an injection (N_suc): by the operator, or ground truth in the sim |
+//! | [`judge`] | success of an injection (N_suc): the run's own check, then the operator's |
 //! | [`start`] | starting a run, finding and resuming an interrupted one |
 //! | [`run`] | the cycle of Fig. 6 with its overlap |
 //! | [`sample`] | one groove's steps |
-//! | [`rig_batch`] | the rig a batch runs on: simulated (virtual clock) or a rig file's drivers |
-//! | [`headless`] | `microinject batch`: the same workflow without a window |
-//! | [`sim`] | the simulated rig for the headless batch and `bench batch` |
+//! | [`bound`] | the kinematic lower bound of a run's time, from first principles |
 
+pub mod bound;
 pub mod events;
-pub mod headless;
 pub mod judge;
 pub mod params;
 pub mod path;
-pub mod rig_batch;
 pub mod run;
 pub mod sample;
-pub mod sim;
 pub mod start;
 
 pub use events::{BatchEvent, Phase, SampleStatus};
-pub use judge::{OperatorConfirms, SuccessJudge};
+pub use judge::{AutoJudge, InjectionCheck, OperatorConfirms, SuccessJudge};
 pub use params::BatchParams;
 pub use path::serpentine;
 pub use run::{BatchError, BatchIo, BatchSummary, run_batch};

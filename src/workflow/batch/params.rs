@@ -1,6 +1,7 @@
 //! What a batch run needs (seed 001 Fig. 6–7): standby point A and injection point B, the
 //! pixel → stage calibration, the needle speeds, the recognition parameters, and for tests the
-//! pacing that stretches a virtual-time run over real time.
+//! pacing that stretches a virtual-time run over real time. On a virtual clock each
+//! recognition is charged to the rig clock at its measured time.
 
 use crate::devices::MoveSpeed;
 use crate::vision::zebrafish::YolkParams;
@@ -10,11 +11,12 @@ use crate::workflow::manual::PUNCTURE_SPEED;
 use std::path::PathBuf;
 use std::time::Duration;
 
-/// Detection time charged per frame on a virtual clock: the recognition (seed 001 Fig. 6,
-/// "visual processing program") takes real time that a virtual clock does not see, so a fixed
-/// 30 ms (about the fast pipeline's time on a 1280 × 1024 frame) is slept on the rig clock,
-/// keeping rig-time figures identical on every run. The measured time goes to the journal.
-pub const DEFAULT_DETECTION_TIME: Duration = Duration::from_millis(30);
+/// Journal parameter names of the values a resumed run takes from its start.
+pub const INJECTION_POINT: &str = "injection_point_um";
+/// See [`INJECTION_POINT`].
+pub const STANDBY_POINT: &str = "standby_point_um";
+/// See [`INJECTION_POINT`].
+pub const STAGE_FROM_PIXEL: &str = "stage_from_pixel";
 
 /// Parameters of one batch run.
 #[derive(Clone, Debug)]
@@ -25,8 +27,6 @@ pub struct BatchParams {
     pub stage_from_pixel: StageFromPixel,
     /// Recognition parameters (seed 001 eq. 1–11).
     pub yolk: YolkParams,
-    /// Rig time charged per recognition on a virtual clock ([`DEFAULT_DETECTION_TIME`]).
-    pub detection_time: Duration,
     /// Needle speed below the safe height, along the 45° diagonal (the puncture itself).
     pub puncture_speed: MoveSpeed,
     /// Needle speed above the safe height, between standby A and the diagonal's safe point.
@@ -49,7 +49,6 @@ impl BatchParams {
             points,
             stage_from_pixel,
             yolk,
-            detection_time: DEFAULT_DETECTION_TIME,
             puncture_speed: PUNCTURE_SPEED,
             clear_speed: MoveSpeed::Fast,
             pace: Duration::ZERO,
@@ -57,27 +56,42 @@ impl BatchParams {
         }
     }
 
+    /// These parameters with the points and calibration a run was started with, read back
+    /// from its journal `parameters` (a resumed run goes on as it began); values that are
+    /// missing or unreadable (a run of an older version) leave these as they are.
+    pub fn with_stored(&self, stored: &[(String, String)]) -> Self {
+        let get = |name: &str| stored.iter().find(|(n, _)| n == name).map(|(_, v)| v);
+        let point = |name: &str| get(name).and_then(|v| serde_json::from_str::<[f64; 3]>(v).ok());
+        let mut params = self.clone();
+        if let (Some(b), Some(a)) = (point(INJECTION_POINT), point(STANDBY_POINT)) {
+            params.points = InjectionPoints {
+                injection_point_um: b,
+                standby_point_um: a,
+            };
+        }
+        if let Some(m) = get(STAGE_FROM_PIXEL).and_then(|v| serde_json::from_str(v).ok()) {
+            params.stage_from_pixel = StageFromPixel(m);
+        }
+        params
+    }
+
     /// The parameters as (name, value) pairs for the journal's `parameters` table.
     pub fn as_pairs(&self) -> Vec<(String, String)> {
         let p = self.points;
         vec![
             (
-                "injection_point_um".into(),
-                format!("{:?}", p.injection_point_um),
+                INJECTION_POINT.into(),
+                serde_json::json!(p.injection_point_um).to_string(),
             ),
             (
-                "standby_point_um".into(),
-                format!("{:?}", p.standby_point_um),
+                STANDBY_POINT.into(),
+                serde_json::json!(p.standby_point_um).to_string(),
             ),
             (
-                "stage_from_pixel".into(),
-                format!("{:?}", self.stage_from_pixel.0),
+                STAGE_FROM_PIXEL.into(),
+                serde_json::json!(self.stage_from_pixel.0).to_string(),
             ),
             ("yolk".into(), format!("{:?}", self.yolk)),
-            (
-                "detection_time_ms".into(),
-                self.detection_time.as_millis().to_string(),
-            ),
             (
                 "puncture_speed".into(),
                 format!("{:?}", self.puncture_speed),

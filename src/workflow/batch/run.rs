@@ -12,7 +12,7 @@ use super::start::BatchJob;
 use crate::devices::DeviceError;
 use crate::layout::LayoutError;
 use crate::store::{Journal, JournalError, RunId};
-use crate::tasks::Cancel;
+use crate::tasks::{Cancel, StopAware};
 use crate::workflow::RigDevices;
 use crate::workflow::frames::FrameSource;
 use crate::workflow::metrics::{RunMetrics, run_metrics};
@@ -53,13 +53,9 @@ impl From<DeviceError> for BatchError {
     }
 }
 
-impl BatchError {
-    /// True when Stop ended the run.
-    pub fn is_stop(&self) -> bool {
-        matches!(
-            self,
-            BatchError::Workflow(WorkflowError::Device(DeviceError::Cancelled { .. }))
-        )
+impl StopAware for BatchError {
+    fn is_stop(&self) -> bool {
+        matches!(self, BatchError::Workflow(e) if e.is_stop())
     }
 }
 
@@ -97,11 +93,16 @@ pub fn run_batch(
     io: BatchIo,
     cancel: &Cancel,
 ) -> Result<BatchSummary, BatchError> {
+    let params = &params.with_stored(&job.stored_parameters);
     let order = serpentine(&job.layout);
+    let retry = |a: &crate::store::Attempt| {
+        job.retry_failed && a.outcome == crate::store::Outcome::Failed && a.tries < 2
+    };
     let done: HashSet<(u32, u32)> = io
         .journal
         .attempts(job.run)?
         .iter()
+        .filter(|a| !retry(a))
         .map(|a| (a.m, a.n))
         .collect();
     let todo: Vec<_> = order
@@ -121,9 +122,7 @@ pub fn run_batch(
     let result = cycle.run_all(&todo);
     let io = cycle.into_io();
     if let Err(e) = result {
-        if let Err(retract) = io.rig.stop_and_retract() {
-            tracing::error!("after {e}: could not retract the needle to standby A: {retract}");
-        }
+        io.rig.stop_and_retract(&e.to_string())?;
         return Err(e);
     }
     io.rig.wait_needle(cancel)?;

@@ -3,12 +3,13 @@
 //! point, then the rest of the way to A while the stage already moves on.
 
 use super::events::{BatchEvent, Phase, SampleStatus};
+use super::judge::InjectionCheck;
 use super::params::BatchParams;
 use super::run::{BatchError, BatchIo};
 use super::start::BatchJob;
 use crate::layout::Well;
 use crate::store::{Attempt, Completion, Outcome};
-use crate::tasks::Cancel;
+use crate::tasks::{Cancel, StopAware};
 use crate::vision::zebrafish::{Outcome as Detection, detect_yolk_fast};
 use crate::workflow::metrics::run_metrics;
 use opencv::core::{Mat, Vector};
@@ -31,6 +32,7 @@ pub(super) struct Cycle<'a, 'b> {
 struct Target {
     c_px: [f64; 2],
     centre_px: [f64; 2],
+    radius_px: f64,
     detection: String,
     real_ms: f64,
 }
@@ -120,6 +122,8 @@ impl<'a, 'b> Cycle<'a, 'b> {
             stage_um: None,
             volume_nl: None,
             success: None,
+            success_by: None,
+            tries: 1,
             cycle_s: 0.0,
             detect_real_ms: None,
             note: String::new(),
@@ -176,14 +180,21 @@ impl<'a, 'b> Cycle<'a, 'b> {
         self.status(seq, well, Phase::Recognising, None);
         let t = self.io.rig.clock().now();
         let frame = self.io.frames.frame_after(t, self.cancel)?;
+        let target = self.detect(&frame.image);
+        Ok((frame.image, target))
+    }
+
+    /// Recognise the yolk in `image`; on a virtual clock the measured recognition time is
+    /// charged to the rig clock, as a real rig would spend it.
+    fn detect(&mut self, image: &Mat) -> Result<Target, String> {
         let started = Instant::now();
-        let detection = detect_yolk_fast(&frame.image, &self.params.yolk);
+        let detection = detect_yolk_fast(image, &self.params.yolk);
         let real_ms = started.elapsed().as_secs_f64() * 1e3;
         let clock = self.io.rig.clock();
         if clock.is_virtual() {
-            clock.sleep(self.params.detection_time);
+            clock.sleep(Duration::from_secs_f64(real_ms / 1e3));
         }
-        let target = match detection {
+        match detection {
             Ok(d) => match d.outcome {
                 Detection::Found {
                     center_px,
@@ -192,17 +203,50 @@ impl<'a, 'b> Cycle<'a, 'b> {
                 } => Ok(Target {
                     c_px: center_px,
                     centre_px: [
-                        f64::from(frame.image.cols()) / 2.0,
-                        f64::from(frame.image.rows()) / 2.0,
+                        f64::from(image.cols()) / 2.0,
+                        f64::from(image.rows()) / 2.0,
                     ],
+                    radius_px,
                     detection: format!("found r = {radius_px:.1} px, {real_ms:.1} ms"),
                     real_ms,
                 }),
                 Detection::NotFound { reason } => Err(format!("not recognised: {reason}")),
             },
             Err(e) => Err(format!("recognition failed: {e}")),
-        };
-        Ok((frame.image, target))
+        }
+    }
+
+    /// Bring target C onto B: move the stage by C's offset, then look again and correct once
+    /// more when C is still off by more than a quarter of the yolk radius. Returns the stage
+    /// position and C's remaining offset from B in px (the run's own check of the centring).
+    fn centre_on_b(&mut self, target: &Target) -> Result<([f64; 2], f64), BatchError> {
+        let mut c = target.c_px;
+        let mut stage = self.io.rig.stage_um()?;
+        let mut residual = f64::INFINITY;
+        for _ in 0..2 {
+            let centre = target.centre_px;
+            let offset = self
+                .params
+                .stage_from_pixel
+                .stage_offset_um([c[0] - centre[0], c[1] - centre[1]]);
+            stage = [stage[0] + offset[0], stage[1] + offset[1]];
+            self.io.rig.start_stage_move(stage)?;
+            self.io.rig.wait_stage(self.cancel)?;
+            self.io.rig.wait_needle(self.cancel)?;
+            let t = self.io.rig.clock().now();
+            let frame = self.io.frames.frame_after(t, self.cancel)?;
+            match self.detect(&frame.image) {
+                Ok(seen) => {
+                    c = seen.c_px;
+                    residual = (c[0] - centre[0]).hypot(c[1] - centre[1]);
+                    if residual <= target.radius_px / 4.0 {
+                        break;
+                    }
+                }
+                Err(_) => break,
+            }
+        }
+        Ok((stage, residual))
     }
 
     /// Nothing recognised: keep the frame and move on (seed 001 Fig. 6).
@@ -238,16 +282,7 @@ impl<'a, 'b> Cycle<'a, 'b> {
     fn inject(&mut self, seq: usize, well: &Well, target: Target) -> Result<(), BatchError> {
         let c = target.c_px;
         self.status(seq, well, Phase::Centring, Some(c));
-        let centre = target.centre_px;
-        let offset = self
-            .params
-            .stage_from_pixel
-            .stage_offset_um([c[0] - centre[0], c[1] - centre[1]]);
-        let stage = self.io.rig.stage_um()?;
-        let on_b = [stage[0] + offset[0], stage[1] + offset[1]];
-        self.io.rig.start_stage_move(on_b)?;
-        self.io.rig.wait_stage(self.cancel)?;
-        self.io.rig.wait_needle(self.cancel)?;
+        let (on_b, residual_px) = self.centre_on_b(&target)?;
         self.pace();
         let mut a = self.attempt(seq, well, Outcome::Intent);
         a.target_px = Some(c);
@@ -257,15 +292,21 @@ impl<'a, 'b> Cycle<'a, 'b> {
         self.io.journal.insert_attempt(self.job.run, &a)?;
         match self.puncture(seq, well, c) {
             Ok(volume) => {
-                let success = self.io.judge.judge((well.m, well.n));
+                let check = InjectionCheck {
+                    residual_px,
+                    yolk_radius_px: target.radius_px,
+                    confirmed: volume > 0.0,
+                };
+                let success = self.io.judge.judge(&check);
                 let cycle_s = self.close_cycle();
                 let run = self.job.run;
                 let done = Completion {
                     outcome: Outcome::Injected,
                     volume_nl: Some(volume),
                     success,
+                    success_by: success.map(|_| "auto".to_string()),
                     cycle_s,
-                    note: String::new(),
+                    note: format!("C off B by {residual_px:.1} px after centring"),
                 };
                 self.io
                     .journal
@@ -289,6 +330,7 @@ impl<'a, 'b> Cycle<'a, 'b> {
                     outcome: Outcome::Uncertain,
                     volume_nl: None,
                     success: None,
+                    success_by: None,
                     cycle_s,
                     note,
                 };

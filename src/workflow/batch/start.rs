@@ -19,6 +19,10 @@ pub struct BatchJob {
     pub layout: MamLayout,
     /// Stage position in µm with groove (1, 1) under the optical axis.
     pub origin_stage_um: [f64; 2],
+    /// The parameters the run was started with (for a resumed run, as stored).
+    pub stored_parameters: Vec<(String, String)>,
+    /// A resumed run tries the grooves that failed before the needle went down once more.
+    pub retry_failed: bool,
 }
 
 impl BatchJob {
@@ -54,6 +58,7 @@ pub fn start_run(
     let origin_stage_um = rig
         .stage_um()
         .map_err(crate::workflow::rig::WorkflowError::from)?;
+    let parameters = params.as_pairs();
     let run = journal.start_run(&NewRun {
         layout_path: labels.layout_path.display().to_string(),
         layout_name: layout.name.clone(),
@@ -61,17 +66,20 @@ pub fn start_run(
         seed: labels.seed,
         operator: labels.operator.to_string(),
         origin_stage_um,
-        parameters: params.as_pairs(),
+        parameters: parameters.clone(),
     })?;
     Ok(BatchJob {
         run,
         layout,
         origin_stage_um,
+        stored_parameters: parameters,
+        retry_failed: false,
     })
 }
 
-/// Reopen interrupted run `run`: reload its layout, resolve unconfirmed intents to uncertain.
-/// Returns the job and the run as stored.
+/// Reopen interrupted run `run`: reload its layout, resolve unconfirmed intents to uncertain;
+/// the job carries the run's stored parameters (points, calibration) and retries the grooves
+/// that failed before the needle went down once. Returns the job and the run as stored.
 pub fn resume_run(journal: &mut Journal, run: RunId) -> Result<(BatchJob, RunInfo), BatchError> {
     let info = journal.run(run)?;
     if info.finished_unix_s.is_some() {
@@ -83,6 +91,8 @@ pub fn resume_run(journal: &mut Journal, run: RunId) -> Result<(BatchJob, RunInf
         run,
         layout,
         origin_stage_um: info.run.origin_stage_um,
+        stored_parameters: info.run.parameters.clone(),
+        retry_failed: true,
     };
     Ok((job, info))
 }

@@ -18,6 +18,12 @@ pub enum CalibrationError {
         #[source]
         source: opencv::Error,
     },
+    /// Teaching B by vision found no usable needle tip.
+    #[error("find needle tip: {reason}")]
+    NeedleNotFound {
+        /// What went wrong.
+        reason: String,
+    },
     /// The step is not a positive finite distance.
     #[error("calibration: the stage step {step_um} µm must be positive and finite")]
     InvalidStep {
@@ -86,6 +92,12 @@ pub enum CalibrationError {
         /// Measured shifts of the moves.
         shifts_px: Vec<[f64; 2]>,
     },
+}
+
+impl crate::tasks::StopAware for CalibrationError {
+    fn is_stop(&self) -> bool {
+        matches!(self, CalibrationError::Workflow(e) if e.is_stop())
+    }
 }
 
 pub(super) fn vision(operation: &'static str) -> impl FnOnce(opencv::Error) -> CalibrationError {

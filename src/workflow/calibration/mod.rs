@@ -9,12 +9,15 @@
 //! | `error` | why a calibration failed, naming the step |
 //! | `shift` | flattened, shrunk, windowed phase correlation of two frames |
 //! | `fit` | least-squares 2 × 2 matrix over the moves, its residual and inverse |
+//! | `needle` | injection point B found in the image: the tip onto the crosshair and the agarose |
 
 mod error;
 mod fit;
+mod needle;
 mod shift;
 
 pub use self::error::CalibrationError;
+pub use self::needle::find_injection_point;
 
 use self::shift::ShiftMeter;
 use crate::devices::DeviceError;

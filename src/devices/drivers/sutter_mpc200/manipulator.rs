@@ -1,12 +1,13 @@
 //! The MPC-200 drive as a [`Manipulator`]: soft limits first, the < 16 microstep quirk, move
-//! deadlines (PROTOCOLS.md "Sutter MPC-200").
+//! deadlines, moves that run while the caller does other work (PROTOCOLS.md "Sutter MPC-200").
 
-use super::codec::{Command, FastMove, Interrupt, Microsteps, StraightLineMove};
+use super::codec::{Command, FastMove, Microsteps, StraightLineMove};
 use super::driver::Mpc200;
+use super::kinematics::straight_line_speed_um_s;
+use super::pending::MoveCommand;
 use crate::devices::drivers::transport::Transport;
 use crate::devices::limits::check_soft_limits;
-use crate::devices::sim::manipulator::straight_line_speed_um_s;
-use crate::devices::{AxisLimits, DeviceError, Manipulator, MoveSpeed};
+use crate::devices::{AxisKinematics, AxisLimits, DeviceError, Manipulator, MoveSpeed};
 use crate::tasks::Cancel;
 
 impl<T: Transport> Manipulator for Mpc200<T> {
@@ -14,6 +15,8 @@ impl<T: Transport> Manipulator for Mpc200<T> {
         &self.name
     }
 
+    /// While a started move runs the MPC-200 answers nothing but interrupt: checks (without
+    /// waiting) whether its 0x0D came, and is [`DeviceError::Busy`] if not.
     fn position_um(&mut self) -> Result<[f64; 3], DeviceError> {
         Ok(self.position_microsteps()?.map(Microsteps::um))
     }
@@ -22,22 +25,30 @@ impl<T: Transport> Manipulator for Mpc200<T> {
         self.config.limits_um
     }
 
+    /// The fast-move speed of the config on every axis; the MPC-200 documents no ramps.
+    fn kinematics(&self) -> AxisKinematics {
+        AxisKinematics {
+            vmax_um_s: self.config.fast_um_s,
+            accel_um_s2: f64::INFINITY,
+        }
+    }
+
     /// Checks the soft limits first; skips a move below 16 microsteps on every axis (the
-    /// controller would send no 0x0D); waits for the completion within the move deadline.
-    fn move_to_um(
+    /// controller would send no 0x0D: nothing is then in flight); sends the move and returns,
+    /// keeping its 0x0D and deadline pending. A straight-line move keeps the ≥ 30 ms pause
+    /// between `53 V` and the position bytes. [`DeviceError::Busy`] while a move still runs.
+    fn start_move_to_um(
         &mut self,
         target_um: [f64; 3],
         speed: MoveSpeed,
-        cancel: &Cancel,
     ) -> Result<(), DeviceError> {
         let op = match speed {
             MoveSpeed::Fast => FastMove::NAME,
             MoveSpeed::StraightLine { .. } => StraightLineMove::NAME,
         };
         check_soft_limits(&self.name, op, target_um, self.config.limits_um)?;
-        let name = self.name.clone();
         let invalid = |reason: String| DeviceError::InvalidArgument {
-            device: name.clone(),
+            device: self.name.clone(),
             operation: op,
             reason,
         };
@@ -46,6 +57,15 @@ impl<T: Transport> Manipulator for Mpc200<T> {
             *slot = Microsteps::from_um(t)
                 .ok_or_else(|| invalid(format!("{t} µm is outside 0..25000 µm")))?;
         }
+        let (command, speed_um_s) = match speed {
+            MoveSpeed::Fast => (MoveCommand::Fast(FastMove { target }), self.config.fast_um_s),
+            MoveSpeed::StraightLine { v } => {
+                let cmd = StraightLineMove::new(v, target)
+                    .ok_or_else(|| invalid(format!("velocity {v} is outside 0..=15")))?;
+                (MoveCommand::StraightLine(cmd), straight_line_speed_um_s(v))
+            }
+        };
+        self.ensure_idle(op)?;
         let start = self.position_microsteps()?;
         let steps = |i: usize| start[i].0.abs_diff(target[i].0);
         if (0..3).all(|i| steps(i) < 16) {
@@ -54,22 +74,23 @@ impl<T: Transport> Manipulator for Mpc200<T> {
         let longest_um = (0..3)
             .map(|i| f64::from(steps(i)) / 16.0)
             .fold(0.0, f64::max);
-        match speed {
-            MoveSpeed::Fast => {
-                let deadline = self.move_deadline(longest_um, self.config.fast_um_s);
-                self.send_command(&FastMove { target }, deadline, Some(cancel))
-            }
-            MoveSpeed::StraightLine { v } => {
-                let cmd = StraightLineMove::new(v, target)
-                    .ok_or_else(|| invalid(format!("velocity {v} is outside 0..=15")))?;
-                let deadline = self.move_deadline(longest_um, straight_line_speed_um_s(v));
-                self.send_command(&cmd, deadline, Some(cancel))
-            }
-        }
+        let timeout = self.move_deadline(longest_um, speed_um_s);
+        self.start_move(command, timeout)
     }
 
+    /// Reads until the move's 0x0D, its deadline (a timeout naming the move) or Stop
+    /// (interrupt `03`, then [`DeviceError::Cancelled`]).
+    fn wait_for_move(&mut self, cancel: &Cancel) -> Result<(), DeviceError> {
+        self.wait_move(cancel)
+    }
+
+    /// A move is pending and its 0x0D has not arrived (checked without waiting).
+    fn is_moving(&mut self) -> Result<bool, DeviceError> {
+        self.poll_move()
+    }
+
+    /// Interrupt `03` (allowed during a move) and wait for its 0x0D; ends a pending move.
     fn halt(&mut self) -> Result<(), DeviceError> {
-        let timeout = self.config.reply_timeout;
-        self.send_command(&Interrupt, timeout, None)
+        self.halt_move()
     }
 }

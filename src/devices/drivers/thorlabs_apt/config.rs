@@ -11,6 +11,13 @@ pub const BAUD: u32 = 115_200;
 /// MOT_ACK_DCSTATUSUPDATE a second; this driver sends one every 0.5 s.
 pub const KEEPALIVE_PERIOD: Duration = Duration::from_millis(500);
 
+/// MLS203 travel in µm, X and Y (Thorlabs MLS203 data sheet: 110 × 75 mm).
+pub const MLS203_TRAVEL_UM: [f64; 2] = [110_000.0, 75_000.0];
+/// MLS203 maximum velocity in mm/s (data sheet: 250 mm/s).
+pub const MLS203_VMAX_MM_S: f64 = 250.0;
+/// MLS203 maximum acceleration in mm/s² (data sheet: 2000 mm/s²).
+pub const MLS203_ACCEL_MM_S2: f64 = 2000.0;
+
 /// Settings of a BBD103 with an MLS203.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Bbd103Config {
@@ -28,10 +35,7 @@ impl Default for Bbd103Config {
     fn default() -> Self {
         Self {
             bays: [BAYS[0], BAYS[1]],
-            limits_um: [
-                AxisLimits::new(0.0, 110_000.0),
-                AxisLimits::new(0.0, 75_000.0),
-            ],
+            limits_um: MLS203_TRAVEL_UM.map(|max| AxisLimits::new(0.0, max)),
             reply_timeout: Duration::from_millis(500),
             home_timeout: Duration::from_secs(60),
         }

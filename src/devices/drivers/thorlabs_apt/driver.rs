@@ -1,16 +1,21 @@
 //! The BBD103 link: open with the setup sequence, and [`Bbd103::send_commands`], which owns
 //! framing, reply checks, deadlines, the status-update keep-alive and hex trace logs
 //! (PROTOCOLS.md "Thorlabs APT protocol"; pylablib's kinesis.py and thorlabs-apt-device).
+//! Waiting for a move in flight ([`super::motion`]) runs through the same read loop.
 
 use super::commands::AptCommand;
 pub use super::config::{BAUD, Bbd103Config, KEEPALIVE_PERIOD};
 use super::frame::{BAYS, FrameParser};
 use super::messages::{Message, StatusBlock, VelParams};
+use super::motion::PendingMove;
 use crate::devices::DeviceError;
 use crate::devices::drivers::hex;
 use crate::devices::drivers::transport::{SerialTransport, Transport};
 use crate::tasks::Cancel;
 use std::time::{Duration, Instant};
+
+/// Longest single read while waiting: how often Stop and the keep-alive are checked.
+const READ_SLICE: Duration = Duration::from_millis(5);
 
 /// A BBD103 controller driving an MLS203 as an [`crate::devices::XyStage`].
 pub struct Bbd103<T: Transport = SerialTransport> {
@@ -22,6 +27,8 @@ pub struct Bbd103<T: Transport = SerialTransport> {
     last_status: [Option<StatusBlock>; 2],
     updates_on: bool,
     last_ack: Instant,
+    /// The move begun by `start_move_to_um` that still owes its MOVE_COMPLETED messages.
+    pub(super) pending: Option<PendingMove>,
 }
 
 impl Bbd103<SerialTransport> {
@@ -66,6 +73,7 @@ impl<T: Transport> Bbd103<T> {
             last_status: [None; 2],
             updates_on: true,
             last_ack: Instant::now(),
+            pending: None,
         };
         d.set_updates(false)?;
         d.link.purge_input().map_err(|e| d.gone("connect", e))?;
@@ -129,7 +137,9 @@ impl<T: Transport> Bbd103<T> {
 
     /// Send every command, then wait until each has its reply or `timeout` (default: the
     /// reply timeout) passes. Garbage is an error at once; with `cancel`, Stop ends the wait
-    /// with [`DeviceError::Cancelled`] (the caller then stops the motion).
+    /// with [`DeviceError::Cancelled`] (the caller then stops the motion). While a move begun by
+    /// `start_move_to_um` runs, stale input is not purged and its MOVE_COMPLETED / MOVE_STOPPED
+    /// arriving meanwhile are kept for it (the BBD103 answers requests during a move).
     pub fn send_commands<C: AptCommand>(
         &mut self,
         commands: &[C],
@@ -137,64 +147,108 @@ impl<T: Transport> Bbd103<T> {
         cancel: Option<&Cancel>,
     ) -> Result<Vec<C::Response>, DeviceError> {
         let timeout = timeout.unwrap_or(self.config.reply_timeout);
-        self.link.purge_input().map_err(|e| self.gone(C::NAME, e))?;
-        self.parser = FrameParser::new();
+        if self.pending.is_none() {
+            self.link.purge_input().map_err(|e| self.gone(C::NAME, e))?;
+            self.parser = FrameParser::new();
+        }
         for c in commands {
             self.post(&c.to_message(), C::NAME)?;
         }
         let mut replies: Vec<Option<C::Response>> = commands.iter().map(|_| None).collect();
-        let deadline = Instant::now() + timeout;
-        let mut buf = [0u8; 256];
-        while replies.iter().any(Option::is_none) {
-            if cancel.is_some_and(Cancel::is_cancelled) {
-                return Err(DeviceError::Cancelled {
-                    device: self.name.clone(),
-                    operation: C::NAME,
-                });
-            }
-            let now = Instant::now();
-            if now >= deadline {
-                return Err(self.missing_reply(C::NAME, timeout));
-            }
-            if self.updates_on && self.last_ack.elapsed() >= KEEPALIVE_PERIOD {
-                for addr in self.config.bays {
-                    self.post(&Message::AckStatus { addr }, "keep-alive")?;
-                }
-                self.last_ack = Instant::now();
-            }
-            let wait = (deadline - now).min(Duration::from_millis(10));
-            let n = self
-                .link
-                .read_some(&mut buf, wait)
-                .map_err(|e| self.gone(C::NAME, e))?;
-            if n == 0 {
-                continue;
-            }
-            tracing::trace!(device = %self.name, command = C::NAME, rx = %hex(&buf[..n]));
-            self.parser.feed(&buf[..n]);
-            while let Some(frame) = self.parser.next_frame() {
-                let protocol = |reason: String| DeviceError::Protocol {
-                    device: self.name.clone(),
-                    command: C::NAME,
-                    reason,
-                };
-                let frame = frame.map_err(|e| protocol(e.to_string()))?;
-                let Some(m) = Message::from_frame(&frame).map_err(|e| protocol(e.to_string()))?
-                else {
-                    continue;
-                };
-                self.note_status(&m);
+        if !commands.is_empty() {
+            let deadline = Instant::now() + timeout;
+            self.read_until(C::NAME, deadline, timeout, cancel, |m| {
                 for (c, slot) in commands.iter().zip(replies.iter_mut()) {
                     if slot.is_none()
-                        && let Some(r) = c.parse_response(&m)
+                        && let Some(r) = c.parse_response(m)
                     {
                         *slot = Some(r);
                         break;
                     }
                 }
-            }
+                replies.iter().all(Option::is_some)
+            })?;
         }
         Ok(replies.into_iter().flatten().collect())
+    }
+
+    /// Read messages until `take` says all it waits for arrived, sending the keep-alive while
+    /// status updates run. Past `deadline`: a timeout (or truncated frame) naming `command`;
+    /// with `cancel`, Stop ends the wait with [`DeviceError::Cancelled`].
+    pub(super) fn read_until(
+        &mut self,
+        command: &'static str,
+        deadline: Instant,
+        timeout: Duration,
+        cancel: Option<&Cancel>,
+        mut take: impl FnMut(&Message) -> bool,
+    ) -> Result<(), DeviceError> {
+        loop {
+            if cancel.is_some_and(Cancel::is_cancelled) {
+                return Err(DeviceError::cancelled(&self.name, command));
+            }
+            let now = Instant::now();
+            if now >= deadline {
+                return Err(self.missing_reply(command, timeout));
+            }
+            let wait = (deadline - now).min(READ_SLICE);
+            if self.read_messages(command, wait, &mut take)?.1 {
+                return Ok(());
+            }
+        }
+    }
+
+    /// Everything that has already arrived, read without waiting (status updates and the ends
+    /// of a pending move are noted; nothing else is waited for).
+    pub(super) fn read_arrived(&mut self, command: &'static str) -> Result<(), DeviceError> {
+        while self.read_messages(command, Duration::ZERO, &mut |_| false)?.0 > 0 {}
+        Ok(())
+    }
+
+    /// Send the keep-alive if due, then one read of at most `wait`: each whole message updates
+    /// [`Self::last_status`] and the pending move, then goes to `take`. Returns the bytes read
+    /// and whether `take` said done.
+    fn read_messages(
+        &mut self,
+        command: &'static str,
+        wait: Duration,
+        take: &mut impl FnMut(&Message) -> bool,
+    ) -> Result<(usize, bool), DeviceError> {
+        if self.updates_on && self.last_ack.elapsed() >= KEEPALIVE_PERIOD {
+            for addr in self.config.bays {
+                self.post(&Message::AckStatus { addr }, "keep-alive")?;
+            }
+            self.last_ack = Instant::now();
+        }
+        let mut buf = [0u8; 256];
+        let n = self
+            .link
+            .read_some(&mut buf, wait)
+            .map_err(|e| self.gone(command, e))?;
+        if n == 0 {
+            return Ok((0, false));
+        }
+        tracing::trace!(device = %self.name, command, rx = %hex(&buf[..n]));
+        self.parser.feed(&buf[..n]);
+        let mut done = false;
+        while let Some(frame) = self.parser.next_frame() {
+            let protocol = |reason: String| DeviceError::Protocol {
+                device: self.name.clone(),
+                command,
+                reason,
+            };
+            let frame = frame.map_err(|e| protocol(e.to_string()))?;
+            let Some(m) = Message::from_frame(&frame).map_err(|e| protocol(e.to_string()))?
+            else {
+                continue;
+            };
+            self.note_status(&m);
+            if let Some(p) = &mut self.pending {
+                p.record(&m);
+            }
+            done |= take(&m);
+        }
+        Ok((n, done))
     }
 
     fn note_status(&mut self, m: &Message) {
@@ -206,8 +260,10 @@ impl<T: Transport> Bbd103<T> {
     }
 
     fn missing_reply(&mut self, command: &'static str, after: Duration) -> DeviceError {
-        let pending = self.parser.pending().to_vec();
-        self.parser = FrameParser::new();
-        super::super::missing_reply(&self.name, command, &pending, after)
+        let partial = self.parser.pending().to_vec();
+        if self.pending.is_none() {
+            self.parser = FrameParser::new();
+        }
+        super::super::missing_reply(&self.name, command, &partial, after)
     }
 }

@@ -11,6 +11,7 @@
 //! | [`commands`] | one type per host command, with its reply |
 //! | [`config`] | link constants and [`Bbd103Config`] |
 //! | [`driver`] | open, setup sequence, `send_commands` (framing, deadlines, keep-alive) |
+//! | [`motion`] | a motion in flight: start, poll, wait, stop (MOVE_STOP) |
 //! | [`stage`] | the [`crate::devices::XyStage`] and the stage operations |
 
 pub mod commands;
@@ -19,6 +20,7 @@ pub mod decode;
 pub mod driver;
 pub mod frame;
 pub mod messages;
+pub mod motion;
 pub mod stage;
 pub mod units;
 pub mod wire;

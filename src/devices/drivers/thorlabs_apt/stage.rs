@@ -2,14 +2,15 @@
 //! absolute and relative moves with status updates and keep-alive, immediate and profiled
 //! stop, velocity parameters (PROTOCOLS.md "Thorlabs APT protocol").
 
-use super::commands::{HardwareInfo, Motion, MotionEnd, Move, PositionCounter, StatusBits};
+use super::commands::{HardwareInfo, Motion, PositionCounter, StatusBits};
+use super::config::{MLS203_ACCEL_MM_S2, MLS203_VMAX_MM_S};
 use super::driver::Bbd103;
 use super::messages::{HwInfo, Message, StopMode, VelParams};
 use super::units::{self, Counts};
 use crate::devices::drivers::transport::Transport;
+use crate::devices::kinematics::Profile;
 use crate::devices::limits::check_soft_limits;
-use crate::devices::sim::Profile;
-use crate::devices::{AxisLimits, DeviceError, XyStage};
+use crate::devices::{AxisKinematics, AxisLimits, DeviceError, XyStage};
 use crate::tasks::Cancel;
 use std::time::Duration;
 
@@ -50,35 +51,32 @@ impl<T: Transport> Bbd103<T> {
     }
 
     /// Home both axes and wait for MOVE_HOMED from each within the home timeout.
+    /// Stop: MOVE_STOP immediate, then [`DeviceError::Cancelled`].
     pub fn home(&mut self, cancel: &Cancel) -> Result<(), DeviceError> {
+        const OP: &str = "home";
+        not_cancelled(&self.name, OP, cancel)?;
         let timeout = self.config.home_timeout;
-        self.run_motion([Motion::Home, Motion::Home], timeout, cancel, "home")
+        self.start_motion([Motion::Home, Motion::Home], timeout, OP)?;
+        self.wait_motion(cancel)
     }
 
-    /// Stop both axes (MOVE_STOP, immediate or profiled) and wait for MOVE_STOPPED.
-    pub fn stop(&mut self, mode: StopMode) -> Result<(), DeviceError> {
-        let [x, y] = self.config.bays;
-        let stops = [x, y].map(|addr| Move {
-            addr,
-            motion: Motion::Stop(mode),
-        });
-        let timeout = Some(self.config.reply_timeout + Duration::from_secs(1));
-        self.send_commands(&stops, timeout, None).map(|_| ())
-    }
-
-    /// Move by `delta_um` (MOVE_RELATIVE), checking the soft limits of the end point first.
+    /// Move by `delta_um` (MOVE_RELATIVE), checking the soft limits of the end point first,
+    /// and wait for it (Stop as in [`Bbd103::home`]).
     pub fn move_relative_um(
         &mut self,
         delta_um: [f64; 2],
         cancel: &Cancel,
     ) -> Result<(), DeviceError> {
+        const OP: &str = "relative move";
+        not_cancelled(&self.name, OP, cancel)?;
+        self.ensure_idle(OP)?;
         let start = self.position_um()?;
         let target = [start[0] + delta_um[0], start[1] + delta_um[1]];
-        check_soft_limits(&self.name, "relative move", target, self.config.limits_um)?;
-        let counts = self.counts("relative move", delta_um)?;
+        check_soft_limits(&self.name, OP, target, self.config.limits_um)?;
+        let counts = self.counts(OP, delta_um)?;
         let timeout = self.move_timeout(start, target);
-        let motions = counts.map(|c| Motion::Relative(c.0));
-        self.run_motion(motions, timeout, cancel, "relative move")
+        self.start_motion(counts.map(|c| Motion::Relative(c.0)), timeout, OP)?;
+        self.wait_motion(cancel)
     }
 
     fn counts(&self, op: &'static str, um: [f64; 2]) -> Result<[Counts; 2], DeviceError> {
@@ -109,58 +107,14 @@ impl<T: Transport> Bbd103<T> {
         Duration::try_from_secs_f64(2.0 * longest)
             .map_or(self.config.home_timeout, |d| d + self.config.reply_timeout)
     }
+}
 
-    /// Run one motion per bay with status updates on; on Stop, a profiled stop.
-    fn run_motion(
-        &mut self,
-        motions: [Motion; 2],
-        timeout: Duration,
-        cancel: &Cancel,
-        op: &'static str,
-    ) -> Result<(), DeviceError> {
-        if cancel.is_cancelled() {
-            return Err(DeviceError::Cancelled {
-                device: self.name.clone(),
-                operation: op,
-            });
-        }
-        let [x, y] = self.config.bays;
-        let [mx, my] = motions;
-        let moves = [
-            Move {
-                addr: x,
-                motion: mx,
-            },
-            Move {
-                addr: y,
-                motion: my,
-            },
-        ];
-        self.set_updates(true)?;
-        let outcome = self.send_commands(&moves, Some(timeout), Some(cancel));
-        let outcome = match outcome {
-            Err(DeviceError::Cancelled { .. }) => {
-                self.stop(StopMode::Profiled)?;
-                Err(DeviceError::Cancelled {
-                    device: self.name.clone(),
-                    operation: op,
-                })
-            }
-            Err(e) => Err(e),
-            Ok(ends) if ends.iter().any(|e| matches!(e, MotionEnd::Stopped(_))) => {
-                Err(DeviceError::Failed {
-                    device: self.name.clone(),
-                    operation: op,
-                    reason: "the controller reported MOVE_STOPPED before the target".into(),
-                })
-            }
-            Ok(_) => Ok(()),
-        };
-        if !matches!(outcome, Err(DeviceError::Disconnected { .. })) {
-            self.set_updates(false)?;
-        }
-        outcome
+/// [`DeviceError::Cancelled`] when Stop was raised before `operation` began: nothing moves.
+fn not_cancelled(device: &str, operation: &'static str, cancel: &Cancel) -> Result<(), DeviceError> {
+    if cancel.is_cancelled() {
+        return Err(DeviceError::cancelled(device, operation));
     }
+    Ok(())
 }
 
 impl<T: Transport> XyStage for Bbd103<T> {
@@ -179,16 +133,44 @@ impl<T: Transport> XyStage for Bbd103<T> {
         self.config.limits_um
     }
 
-    /// Soft limits first, then MOVE_ABSOLUTE on both bays; returns on both MOVE_COMPLETED.
-    fn move_to_um(&mut self, target_um: [f64; 2], cancel: &Cancel) -> Result<(), DeviceError> {
+    /// The lower of the two bays' velocity parameters (read at connect or last set); the
+    /// MLS203 data sheet's 250 mm/s and 2000 mm/s² where a bay's value is unusable.
+    fn kinematics(&self) -> AxisKinematics {
+        let lowest = |f: fn(&VelParams) -> f64, datasheet: f64| {
+            let v = self.velocity.iter().map(f).fold(f64::INFINITY, f64::min);
+            if v.is_finite() && v > 0.0 { v } else { datasheet }
+        };
+        AxisKinematics {
+            vmax_um_s: lowest(
+                |p| units::mm_s_from_velocity(p.max_velocity) * 1000.0,
+                MLS203_VMAX_MM_S * 1000.0,
+            ),
+            accel_um_s2: lowest(
+                |p| units::mm_s2_from_accel(p.acceleration) * 1000.0,
+                MLS203_ACCEL_MM_S2 * 1000.0,
+            ),
+        }
+    }
+
+    /// Soft limits first, then status updates on and MOVE_ABSOLUTE on both bays; returns at
+    /// once, both MOVE_COMPLETED pending. [`DeviceError::Busy`] while a motion still runs.
+    fn start_move_to_um(&mut self, target_um: [f64; 2]) -> Result<(), DeviceError> {
         const OP: &str = "absolute move";
         check_soft_limits(&self.name, OP, target_um, self.config.limits_um)?;
         let counts = self.counts(OP, target_um)?;
+        self.ensure_idle(OP)?;
         let start = self.position_um()?;
         let timeout = self.move_timeout(start, target_um);
-        self.run_motion(counts.map(|c| Motion::Absolute(c.0)), timeout, cancel, OP)
+        self.start_motion(counts.map(|c| Motion::Absolute(c.0)), timeout, OP)
     }
 
+    /// Reads until both bays sent MOVE_COMPLETED (keep-alive meanwhile), the deadline, or Stop
+    /// (MOVE_STOP immediate, wait for MOVE_STOPPED, then [`DeviceError::Cancelled`]).
+    fn wait_for_move(&mut self, cancel: &Cancel) -> Result<(), DeviceError> {
+        self.wait_motion(cancel)
+    }
+
+    /// MOVE_STOP immediate on both bays and wait for MOVE_STOPPED; ends a pending motion.
     fn halt(&mut self) -> Result<(), DeviceError> {
         self.stop(StopMode::Immediate)
     }

@@ -1,0 +1,243 @@
+//! Simulated controllers serving their real wire protocols on pseudo-terminals (DESIGN.md "The
+//! simulated rig"), backed by the same [`SimWorld`] kinematics as the in-process rig, so the
+//! real drivers (and independent clients) run end to end against them. Each simulator has a
+//! fault-injection API ([`SimDevice::inject`]) for the fault tests.
+//!
+//! | module | what |
+//! |---|---|
+//! | [`pty`] | the pseudo-terminal |
+//! | [`mpc200`] | Sutter MPC-200 simulator |
+//! | [`bbd103`] | Thorlabs BBD103 simulator |
+
+pub mod bbd103;
+pub mod mpc200;
+pub mod pty;
+
+use crate::sim::devices::{SimRigConfig, SimWorld};
+use crate::devices::{Clock, RealClock};
+use std::collections::VecDeque;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex};
+use std::thread::JoinHandle;
+use std::time::Duration;
+
+/// The controller side of a protocol, sans-IO: bytes and time in, bytes out.
+pub trait Controller: Send {
+    /// Host bytes arrived at rig time `now`; returns the reply bytes.
+    fn on_bytes(&mut self, bytes: &[u8], now: Duration) -> Vec<u8>;
+    /// Time passed; returns unsolicited bytes (completions, status updates).
+    fn tick(&mut self, now: Duration) -> Vec<u8>;
+    /// True while a move runs.
+    fn is_moving(&self) -> bool;
+    /// Make every drive report "not connected" (MPC-200 'E'); no-op where not applicable.
+    fn unplug_drive(&mut self);
+}
+
+/// A fault to inject into a simulator.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum Fault {
+    /// The next reply never comes.
+    Silence,
+    /// The next reply is replaced by these bytes.
+    Garbage(Vec<u8>),
+    /// Only the first n bytes of the next reply are sent.
+    Truncate(usize),
+    /// The port vanishes this long after the next move starts.
+    VanishMidMove(Duration),
+    /// The drive is no longer connected (MPC-200 answers 'E' to change drive).
+    UnplugDrive,
+}
+
+struct Shared {
+    faults: Mutex<VecDeque<Fault>>,
+    stop: AtomicBool,
+}
+
+/// A simulator serving on its own pty; dropping it stops the simulator and removes the pty.
+pub struct SimDevice {
+    name: &'static str,
+    path: PathBuf,
+    shared: Arc<Shared>,
+    thread: Option<JoinHandle<()>>,
+}
+
+impl SimDevice {
+    /// Serve `controller` on a new pty, reading time from `world`'s clock.
+    pub fn start(
+        name: &'static str,
+        controller: Box<dyn Controller>,
+        world: Arc<SimWorld>,
+    ) -> std::io::Result<SimDevice> {
+        let pty = pty::Pty::open()?;
+        let path = pty.path().clone();
+        let shared = Arc::new(Shared {
+            faults: Mutex::new(VecDeque::new()),
+            stop: AtomicBool::new(false),
+        });
+        let s = Arc::clone(&shared);
+        let thread = std::thread::Builder::new()
+            .name(format!("sim {name}"))
+            .spawn(move || serve(pty, controller, world, &s))?;
+        Ok(SimDevice {
+            name,
+            path,
+            shared,
+            thread: Some(thread),
+        })
+    }
+
+    /// The controller's name, e.g. "MPC-200".
+    pub fn name(&self) -> &'static str {
+        self.name
+    }
+
+    /// The pty path clients open.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// Queue a fault; each applies once, in order.
+    pub fn inject(&self, fault: Fault) {
+        let mut q = self.shared.faults.lock().unwrap_or_else(|p| p.into_inner());
+        q.push_back(fault);
+    }
+
+    /// True while the simulator still serves (false after a vanish fault).
+    pub fn is_serving(&self) -> bool {
+        self.thread.as_ref().is_some_and(|t| !t.is_finished())
+    }
+}
+
+impl Drop for SimDevice {
+    fn drop(&mut self) {
+        self.shared.stop.store(true, Ordering::SeqCst);
+        if let Some(t) = self.thread.take() {
+            let _ = t.join();
+        }
+    }
+}
+
+/// Apply reply faults (silence, garbage, truncation) to a non-empty reply.
+fn apply_reply_fault(shared: &Shared, reply: Vec<u8>) -> Vec<u8> {
+    let mut q = shared.faults.lock().unwrap_or_else(|p| p.into_inner());
+    match q.front() {
+        Some(Fault::Silence) => {
+            q.pop_front();
+            Vec::new()
+        }
+        Some(Fault::Garbage(g)) => {
+            let g = g.clone();
+            q.pop_front();
+            g
+        }
+        Some(&Fault::Truncate(n)) => {
+            q.pop_front();
+            reply.into_iter().take(n).collect()
+        }
+        _ => reply,
+    }
+}
+
+fn serve(mut pty: pty::Pty, mut ctrl: Box<dyn Controller>, world: Arc<SimWorld>, shared: &Shared) {
+    let mut buf = [0u8; 512];
+    let mut vanish_at: Option<Duration> = None;
+    while !shared.stop.load(Ordering::SeqCst) {
+        let n = match pty.read_some(&mut buf, Duration::from_millis(2)) {
+            Ok(n) => n,
+            Err(e) => {
+                tracing::warn!("simulator pty read failed: {e}");
+                return;
+            }
+        };
+        let now = world.clock().now();
+        if n > 0 {
+            {
+                let mut q = shared.faults.lock().unwrap_or_else(|p| p.into_inner());
+                if q.front() == Some(&Fault::UnplugDrive) {
+                    q.pop_front();
+                    ctrl.unplug_drive();
+                }
+            }
+            let reply = ctrl.on_bytes(&buf[..n], now);
+            if !reply.is_empty() {
+                let reply = apply_reply_fault(shared, reply);
+                if pty.write(&reply).is_err() {
+                    return;
+                }
+            }
+        }
+        let out = ctrl.tick(now);
+        if !out.is_empty() && pty.write(&out).is_err() {
+            return;
+        }
+        if ctrl.is_moving() && vanish_at.is_none() {
+            let mut q = shared.faults.lock().unwrap_or_else(|p| p.into_inner());
+            if let Some(&Fault::VanishMidMove(after)) = q.front() {
+                q.pop_front();
+                vanish_at = Some(now + after);
+            }
+        }
+        if vanish_at.is_some_and(|t| now >= t) {
+            return;
+        }
+    }
+}
+
+/// The MPC-200 and BBD103 simulators on one shared world.
+pub struct SimDevices {
+    /// The shared rig state (real clock).
+    pub world: Arc<SimWorld>,
+    /// The MPC-200 simulator.
+    pub mpc200: SimDevice,
+    /// The BBD103 simulator.
+    pub bbd103: SimDevice,
+}
+
+impl SimDevices {
+    /// Start both simulators on a fresh real-time world with `config`.
+    pub fn start(config: SimRigConfig) -> std::io::Result<SimDevices> {
+        let clock: Arc<dyn Clock> = Arc::new(RealClock::default());
+        let world = SimWorld::new(clock, config);
+        Self::on_world(world)
+    }
+
+    /// Start both simulators on `world` (which must run on a real clock for real clients).
+    pub fn on_world(world: Arc<SimWorld>) -> std::io::Result<SimDevices> {
+        let mpc = Box::new(mpc200::Mpc200Sim::new(Arc::clone(&world)));
+        let bbd = Box::new(bbd103::Bbd103Sim::new(Arc::clone(&world)));
+        Ok(SimDevices {
+            mpc200: SimDevice::start("MPC-200", mpc, Arc::clone(&world))?,
+            bbd103: SimDevice::start("BBD103", bbd, Arc::clone(&world))?,
+            world,
+        })
+    }
+
+    /// Link `dir/mpc200` and `dir/bbd103` to the ptys (the ports `layouts/rig-sim-pty.toml`
+    /// names under /tmp/microinject-sim), replacing old links.
+    pub fn link_into(&self, dir: &Path) -> std::io::Result<()> {
+        std::fs::create_dir_all(dir)?;
+        for d in [&self.mpc200, &self.bbd103] {
+            let link = dir.join(d.name().to_lowercase().replace('-', ""));
+            let _ = std::fs::remove_file(&link);
+            std::os::unix::fs::symlink(d.path(), &link)?;
+        }
+        Ok(())
+    }
+}
+
+/// `microinject sim-devices`: start both simulators, print `NAME PATH` per simulator, link
+/// `link_dir/mpc200` and `link_dir/bbd103` to the ptys when given, then serve until killed.
+pub fn run_sim_devices(link_dir: Option<&Path>) -> anyhow::Result<()> {
+    let devices = SimDevices::start(SimRigConfig::default())?;
+    if let Some(dir) = link_dir {
+        devices.link_into(dir)?;
+    }
+    for d in [&devices.mpc200, &devices.bbd103] {
+        println!("{} {}", d.name(), d.path().display());
+    }
+    while devices.mpc200.is_serving() && devices.bbd103.is_serving() {
+        std::thread::sleep(Duration::from_millis(200));
+    }
+    anyhow::bail!("a simulator stopped serving")
+}
