@@ -15,6 +15,7 @@ use std::time::{Duration, Instant};
 pub mod batch;
 pub mod imd;
 pub mod pose;
+pub mod stop;
 
 /// Which benchmark to run.
 #[derive(clap::Subcommand, Debug, Clone)]
@@ -72,6 +73,16 @@ pub enum BenchCommand {
         #[arg(long, default_value_t = 1)]
         seed: u64,
     },
+    /// Stop latency of the real MPC-200 and BBD103 drivers against the pty simulators: Stop
+    /// at a random moment of a move of a few mm, until the device is at rest (issue 10 item 2).
+    Stop {
+        /// Trials per driver.
+        #[arg(long, default_value_t = 30)]
+        trials: usize,
+        /// Seed of the moves and of the moments of Stop.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+    },
 }
 
 /// Run a benchmark and print its figures.
@@ -87,6 +98,7 @@ pub fn run(which: BenchCommand) -> anyhow::Result<()> {
             record,
         } => pose::run(steps, seed, record.as_deref()),
         BenchCommand::Imd { trials, seed } => imd::run(trials, seed),
+        BenchCommand::Stop { trials, seed } => stop::run(trials, seed),
         BenchCommand::Focus { starts, seed } => {
             let model = crate::sim::imd::stereoscope::StereoscopeModel::default();
             let study = crate::workflow::imd::focus_study::focus_study(starts, seed, &model)?;

@@ -160,13 +160,20 @@ impl RigArgs {
         }
     }
 
-    /// Log `--user` in with the password on the first line of standard input.
+    /// Log `--user` in with the password on the first line of standard input, counted in the
+    /// lock file beside the users file; empty input is refused without counting an attempt.
     pub fn log_in(&self) -> anyhow::Result<crate::auth::Session> {
         let users = self.users.clone().unwrap_or_else(default_users_path);
         let mut password = String::new();
-        std::io::stdin().read_line(&mut password)?;
+        if std::io::stdin().read_line(&mut password)? == 0 {
+            anyhow::bail!("{}: no password on standard input", self.user);
+        }
         let password = password.trim_end_matches(['\n', '\r']);
-        Ok(crate::auth::log_in_headless(&users, &self.user, password)?)
+        let logged_in = crate::auth::log_in_headless(&users, &self.user, password)?;
+        if let Some(corrupt) = &logged_in.corrupt_lock_file {
+            tracing::warn!("{corrupt}");
+        }
+        Ok(logged_in.session)
     }
 }
 

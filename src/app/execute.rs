@@ -6,6 +6,7 @@ use super::data_display::DataSnapshot;
 use super::image_display::ViewSource;
 use super::main_window::{Background, MicroinjectApp};
 use super::parameters::illumination_name;
+use crate::auth::{Permission, may};
 use crate::runtime::grabber::mat_to_color_image;
 use crate::runtime::vision::RecognizeTask;
 use crate::tasks::LogLevel;
@@ -227,8 +228,26 @@ impl MicroinjectApp {
         });
     }
 
+    /// Save the recognition parameters to the file the app loads them from at start: the
+    /// defaults of every later session, so an admin action ([`Permission::EditDefaults`]).
     fn save_vision_params(&mut self) {
         let path = self.vision_params.path.clone();
+        let Some(session) = self.session.as_ref() else {
+            let words = "Log in first: recognition parameters not saved";
+            self.status.push(LogLevel::Warn, words);
+            return;
+        };
+        if !may(session.role, Permission::EditDefaults) {
+            let words = format!(
+                "Not saved: only an admin may change the default recognition parameters in {}; \
+                 {} ({}) can use the changed values in this session only",
+                path.display(),
+                session.user,
+                session.role
+            );
+            self.status.push(LogLevel::Warn, words);
+            return;
+        }
         let outcome = toml::to_string_pretty(&self.vision_params.params)
             .map_err(|e| e.to_string())
             .and_then(|text| {

@@ -12,6 +12,7 @@ use super::parameters::Parameters;
 use super::picture_list::PictureList;
 use super::run_metrics::RunPanel;
 use super::running_status::{RigState, RunningStatus};
+use super::users_window::UsersWindow;
 use super::vision_parameters::VisionParameters;
 use crate::auth::{Session, UserStore};
 use crate::runtime::vision::VisionWorker;
@@ -72,6 +73,7 @@ pub struct MicroinjectApp {
     pub(super) users: Result<UserStore, String>,
     pub(super) session: Option<Session>,
     pub(super) login: LoginDialog,
+    pub(super) users_window: UsersWindow,
     pub(super) buttons: FunctionButtons,
     pub(super) params: Parameters,
     pub(super) vision_params: VisionParameters,
@@ -144,6 +146,7 @@ impl MicroinjectApp {
             users,
             session: None,
             login: LoginDialog::default(),
+            users_window: UsersWindow::default(),
             buttons: FunctionButtons,
             params,
             vision_params: VisionParameters {
@@ -309,6 +312,11 @@ impl MicroinjectApp {
             );
             self.session = Some(session);
         }
+        for note in self.login.take_notes() {
+            self.status.push(LogLevel::Warn, note);
+        }
+        self.users_window
+            .ui(&ctx, self.session.as_ref(), &mut self.users);
         egui::Window::new("Help")
             .open(&mut self.help_open)
             .show(&ctx, super::help::help_ui);
@@ -359,6 +367,7 @@ impl MicroinjectApp {
             status,
             session,
             imd,
+            users_window,
             ..
         } = self;
         egui::Panel::top("region1_function_buttons").show(ui, |ui| {
@@ -369,6 +378,7 @@ impl MicroinjectApp {
                     None => ui.weak("not logged in"),
                 };
                 ui.toggle_value(&mut imd.open, "IMD workflow");
+                users_window.toggle_ui(ui, session.as_ref());
             });
             buttons.ui(ui, &state, commands);
         });

@@ -18,6 +18,7 @@ pub mod parameters;
 pub mod picture_list;
 pub mod run_metrics;
 pub mod running_status;
+pub mod users_window;
 pub mod vision_parameters;
 
 pub use main_window::{AppOptions, MicroinjectApp};

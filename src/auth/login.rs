@@ -1,7 +1,9 @@
 //! Login with lock-out, sans-IO (time is an argument): seed 001's login button, which keeps the
-//! essential buttons disabled until a user has logged in.
+//! essential buttons disabled until a user has logged in. Times are wall-clock
+//! ([`SystemTime`]) so that [`crate::auth::lockout`] can keep the lock-out across processes and
+//! restarts.
 
-use std::time::{Duration, Instant};
+use std::time::{Duration, SystemTime};
 
 use crate::auth::role::Role;
 use crate::auth::users::UserStore;
@@ -67,10 +69,13 @@ fn whole_seconds(remaining: Duration) -> u64 {
 
 /// Counts consecutive failures and locks login for [`LOCKOUT`] after
 /// [`MAX_FAILED_ATTEMPTS`]; a success resets the count, and so does the end of a lock-out.
-#[derive(Clone, Debug, Default)]
+/// The count is shared by all users (a guessing attacker cannot switch names to go on).
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
 pub struct LoginGuard {
-    failures: u32,
-    locked_until: Option<Instant>,
+    /// Consecutive wrong attempts since the last success or the end of the last lock-out.
+    pub(crate) failures: u32,
+    /// Wall-clock end of the lock-out, if one was started.
+    pub(crate) locked_until: Option<SystemTime>,
 }
 
 impl LoginGuard {
@@ -79,21 +84,29 @@ impl LoginGuard {
         Self::default()
     }
 
-    /// Time left in the current lock-out at `now`, if any (for greying out the login button).
-    pub fn locked_for(&self, now: Instant) -> Option<Duration> {
+    /// Time left in the current lock-out at `now`, if any, never more than [`LOCKOUT`] (for
+    /// greying out the login button).
+    pub fn locked_for(&self, now: SystemTime) -> Option<Duration> {
         self.locked_until
-            .map(|until| until.saturating_duration_since(now))
+            .and_then(|until| until.duration_since(now).ok())
             .filter(|left| !left.is_zero())
+            .map(|left| left.min(LOCKOUT))
     }
 
-    /// Try to log in at `now`. During a lock-out the password is not checked at all.
+    /// Try to log in at `now`. During a lock-out the password is not checked at all. A lock-out
+    /// ending more than [`LOCKOUT`] after `now` (the wall clock was set back, or the lock file
+    /// was edited) is first cut to end [`LOCKOUT`] after `now`, so no one is locked out longer.
     pub fn attempt(
         &mut self,
         store: &UserStore,
         name: &str,
         password: &str,
-        now: Instant,
+        now: SystemTime,
     ) -> Result<Session, LoginError> {
+        let latest_end = now + LOCKOUT;
+        if self.locked_until.is_some_and(|until| until > latest_end) {
+            self.locked_until = Some(latest_end);
+        }
         if let Some(remaining) = self.locked_for(now) {
             return Err(LoginError::LockedOut { remaining });
         }
@@ -125,6 +138,11 @@ mod tests {
 
     const PASSWORD: &str = "tricaine-168";
 
+    /// A fixed wall-clock time: the tests never read the clock.
+    fn noon() -> SystemTime {
+        SystemTime::UNIX_EPOCH + Duration::from_secs(1_750_000_000)
+    }
+
     fn store() -> UserStore {
         let mut store = UserStore::load("/nonexistent/users.toml").expect("missing is empty");
         store.add("ada", PASSWORD, Role::Admin).expect("valid user");
@@ -134,13 +152,13 @@ mod tests {
     #[test]
     fn empty_store_refuses_with_no_users() {
         let empty = UserStore::load("/nonexistent/users.toml").expect("missing is empty");
-        let refused = LoginGuard::new().attempt(&empty, "ada", PASSWORD, Instant::now());
+        let refused = LoginGuard::new().attempt(&empty, "ada", PASSWORD, noon());
         assert_eq!(refused, Err(LoginError::NoUsers));
     }
 
     #[test]
     fn wrong_then_right_password_and_unknown_user() {
-        let (store, mut guard, now) = (store(), LoginGuard::new(), Instant::now());
+        let (store, mut guard, now) = (store(), LoginGuard::new(), noon());
         let wrong = guard.attempt(&store, "ada", "tricaine-169", now);
         assert_eq!(
             wrong,
@@ -173,7 +191,7 @@ mod tests {
 
     #[test]
     fn five_failures_lock_for_30_s_even_for_the_right_password() {
-        let (store, mut guard, start) = (store(), LoginGuard::new(), Instant::now());
+        let (store, mut guard, start) = (store(), LoginGuard::new(), noon());
         for left in (0..MAX_FAILED_ATTEMPTS).rev() {
             let wrong = guard.attempt(&store, "ada", "wrong-password", start);
             assert_eq!(
@@ -207,6 +225,21 @@ mod tests {
             "count restarts"
         );
         let session = guard.attempt(&store, "ada", PASSWORD, after);
+        assert_eq!(session.map(|s| s.role), Ok(Role::Admin));
+    }
+
+    #[test]
+    fn a_lock_out_far_in_the_future_is_cut_to_30_s() {
+        let (store, now) = (store(), noon());
+        let mut guard = LoginGuard {
+            failures: MAX_FAILED_ATTEMPTS,
+            locked_until: Some(now + Duration::from_secs(365 * 24 * 3600)),
+        };
+        assert_eq!(guard.locked_for(now), Some(LOCKOUT));
+        let refused = guard.attempt(&store, "ada", PASSWORD, now);
+        assert_eq!(refused, Err(LoginError::LockedOut { remaining: LOCKOUT }));
+        assert_eq!(guard.locked_until, Some(now + LOCKOUT), "stored cut");
+        let session = guard.attempt(&store, "ada", PASSWORD, now + LOCKOUT);
         assert_eq!(session.map(|s| s.role), Ok(Role::Admin));
     }
 }

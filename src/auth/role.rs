@@ -1,5 +1,6 @@
 //! What a logged-in user may do (seed 001: until someone logs in, essential buttons stay
-//! disabled).
+//! disabled; issue 10 item 7: roles mean something). [`may`] is the one table of who may do
+//! what.
 
 use std::fmt;
 use std::str::FromStr;
@@ -7,10 +8,31 @@ use std::str::FromStr;
 /// A user's role, as written in the users file (`"admin"` or `"operator"`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Role {
-    /// Runs the rig and manages users and calibrations.
+    /// Runs the rig, manages users and edits the default parameters.
     Admin,
-    /// Runs the rig: loads samples, starts and stops injections.
+    /// Runs the rig: jogs, calibrates, teaches B, starts and stops injections.
     Operator,
+}
+
+/// Something only some roles may do; [`may`] says who.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Permission {
+    /// Add and remove users in the app's Users window. At the shell, `microinject user
+    /// add | remove` needs no login: whoever may write the users file manages it.
+    ManageUsers,
+    /// Save the default parameter files the app loads at start (the recognition parameters).
+    EditDefaults,
+    /// Move the rig: jog, calibrate, teach, Auto microinjection, `microinject batch | calibrate`.
+    RunRig,
+}
+
+/// Whether `role` may do `what`: an admin may do everything, an operator only runs the rig.
+pub fn may(role: Role, what: Permission) -> bool {
+    match (role, what) {
+        (Role::Admin, _) => true,
+        (Role::Operator, Permission::RunRig) => true,
+        (Role::Operator, Permission::ManageUsers | Permission::EditDefaults) => false,
+    }
 }
 
 impl Role {
@@ -67,5 +89,21 @@ mod tests {
                 given: "Admin".into()
             })
         );
+    }
+
+    #[test]
+    fn admins_may_everything_operators_only_run_the_rig() {
+        use Permission::*;
+        let table = [
+            (Role::Admin, ManageUsers, true),
+            (Role::Admin, EditDefaults, true),
+            (Role::Admin, RunRig, true),
+            (Role::Operator, ManageUsers, false),
+            (Role::Operator, EditDefaults, false),
+            (Role::Operator, RunRig, true),
+        ];
+        for (role, what, allowed) in table {
+            assert_eq!(may(role, what), allowed, "{role} {what:?}");
+        }
     }
 }

@@ -5,13 +5,15 @@
 //! the run does the simulator's referee score each injection against the true yolks.
 
 use crate::layout::MamLayout;
-use crate::runtime::headless::{open_headless_rig, stored_setup, yolk_params_at};
+use crate::runtime::headless::{
+    open_headless_rig, stored_setup, teach_b_between_grooves, yolk_params_at,
+};
 use crate::store::{Journal, TaughtBy};
 use crate::tasks::Cancel;
 use crate::workflow::InjectionPoints;
 use crate::workflow::batch::bound::kinematic_lower_bound;
 use crate::workflow::batch::{AutoJudge, BatchIo, BatchParams, RunLabels, run_batch, start_run};
-use crate::workflow::calibration::{CalibrationOptions, calibrate, find_injection_point};
+use crate::workflow::calibration::{CalibrationOptions, calibrate};
 use crate::workflow::rig::WorkflowError;
 use crate::workflow::DEFAULT_OBJECTIVE;
 use std::path::Path;
@@ -37,7 +39,7 @@ pub fn run(rig_file: &Path, layout_path: &Path, seed: u64) -> anyhow::Result<()>
     calibration.store(&mut journal, DEFAULT_OBJECTIVE, "bench")?;
     let t1 = clock.now();
     let scale = calibration.stage_from_pixel;
-    let b = find_injection_point(&mut opened.rig, &mut opened.frames, &scale, &cancel)?;
+    let b = teach_b_between_grooves(&mut opened, &layout, &scale, &cancel)?;
     journal.save_injection_point(&opened.label, DEFAULT_OBJECTIVE, "bench", TaughtBy::Vision, b)?;
     let t2 = clock.now();
     let (scale, points) = stored_setup(&journal, &opened.label, DEFAULT_OBJECTIVE)?;
@@ -48,7 +50,6 @@ pub fn run(rig_file: &Path, layout_path: &Path, seed: u64) -> anyhow::Result<()>
         seed,
         operator: "bench",
     };
-    opened.rig.retract_to_standby(&cancel)?;
     let job = start_run(&mut journal, layout.clone(), &labels, &mut opened.rig, &params)?;
     let wall = Instant::now();
     let io = BatchIo {
@@ -127,6 +128,11 @@ pub fn run(rig_file: &Path, layout_path: &Path, seed: u64) -> anyhow::Result<()>
         bound.injection_s,
         bound.total_s() / total.n_total as f64,
         total.t_total_s / bound.total_s()
+    );
+    let moving = bound.needle_s + bound.injection_s;
+    println!(
+        "the stage travel can overlap the needle's rise above its safe height, so the sum is not a strict bound; the needle travel plus the injections alone ({moving:.2} s) is: T_total / that = {:.3}",
+        total.t_total_s / moving
     );
     println!("wall time of the run: {wall_s:.1} s");
     let _ = std::fs::remove_dir_all(&dir);

@@ -214,9 +214,33 @@ pub fn calibrate_headless(
     )?;
     calibration.store(&mut journal, &o.objective, operator)?;
     let scale = calibration.stage_from_pixel;
-    let b = find_injection_point(&mut opened.rig, &mut opened.frames, &scale, &cancel)?;
+    let b = teach_b_between_grooves(&mut opened, &layout, &scale, &cancel)?;
     journal.save_injection_point(&opened.label, &o.objective, operator, TaughtBy::Vision, b)?;
     Ok((scale, InjectionPoints::from_injection_point(b)))
+}
+
+/// Injection point B found in the image over clear agarose: with groove (1, 1) in view, the
+/// stage moves half a pitch in x and y (between four grooves), the needle tip is brought onto
+/// the crosshair and down to the agarose there ([`find_injection_point`]), then the needle goes
+/// back to standby A and the stage back to groove (1, 1).
+pub fn teach_b_between_grooves(
+    opened: &mut OpenedRig,
+    layout: &MamLayout,
+    scale: &StageFromPixel,
+    cancel: &Cancel,
+) -> Result<[f64; 3], HeadlessError> {
+    let groove = opened.rig.stage_um().map_err(crate::workflow::rig::WorkflowError::from)
+        .map_err(CalibrationError::from)?;
+    let clear = [
+        groove[0] + layout.pitch_x_um / 2.0,
+        groove[1] + layout.pitch_y_um / 2.0,
+    ];
+    opened.rig.move_stage_to(clear, cancel).map_err(CalibrationError::from)?;
+    let b = find_injection_point(&mut opened.rig, &mut opened.frames, scale, cancel)?;
+    opened.rig.set_points(InjectionPoints::from_injection_point(b));
+    opened.rig.retract_to_standby(cancel).map_err(CalibrationError::from)?;
+    opened.rig.move_stage_to(groove, cancel).map_err(CalibrationError::from)?;
+    Ok(b)
 }
 
 /// Recognition parameters at the calibrated scale: the yolk size limits follow the µm per px

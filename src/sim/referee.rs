@@ -10,12 +10,18 @@ use crate::sim::devices::world::SimWorld;
 use std::collections::HashMap;
 use std::sync::Arc;
 
+/// How far below the agarose surface a tip may end and still count (it went through the yolk
+/// resting on the surface and stopped in the gel just beneath).
+pub const MAX_BELOW_SURFACE_UM: f64 = 30.0;
+
 /// One injection as the referee scores it.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Verdict {
     /// The groove (m, n) under the needle tip, if any.
     pub well: Option<(u32, u32)>,
-    /// The tip was inside the true yolk of that groove's specimen, at the agarose surface.
+    /// The tip was inside the true yolk of that groove's specimen: within its radius of the
+    /// yolk centre across, and between [`MAX_BELOW_SURFACE_UM`] below the agarose surface and
+    /// one yolk radius above it (the yolk rests on the surface).
     pub hit: bool,
     /// Distance from the tip to the true yolk centre in µm (∞ without a specimen).
     pub miss_um: f64,
@@ -54,7 +60,8 @@ impl Referee {
         let (hit, miss_um) = match well.and_then(|w| self.yolks_um.get(&w)) {
             Some((c, r)) => {
                 let d = (dish[0] - c[0]).hypot(dish[1] - c[1]);
-                (d <= *r && tip_rel_axis_um[2].abs() <= 1.0, d)
+                let z = tip_rel_axis_um[2];
+                (d <= *r && (-MAX_BELOW_SURFACE_UM..=*r).contains(&z), d)
             }
             None => (false, f64::INFINITY),
         };

@@ -11,7 +11,7 @@
 //! extremity).
 
 use crate::vision::error::{CvContext, VisionError};
-use opencv::core::{self, Mat, Rect, Scalar};
+use opencv::core::{self, Mat, Rect};
 use opencv::imgproc;
 use opencv::prelude::*;
 
@@ -146,9 +146,9 @@ fn largest_region_tip(mask: &Mat) -> Result<Option<NeedleSighting>, VisionError>
 }
 
 /// How much the agarose just ahead of the tip changed between `before` and `after`: the mean
-/// absolute gray difference in a box ahead of `tip_px` along `ahead` (a unit vector in px, the
-/// needle's direction of travel seen in the image), in units of the frames' noise σ. The tip
-/// pressing into the agarose dimples it there; the needle itself does not reach the box.
+/// absolute gray difference in a 10 × 10 px box 6 px ahead of `tip_px` along `ahead` (a unit
+/// vector in px, the needle's direction of travel seen in the image), in units of the frames'
+/// noise σ. The tip pressing into the agarose dimples it there; the needle does not reach it.
 pub fn contact_score(
     before: &Mat,
     after: &Mat,
@@ -159,8 +159,8 @@ pub fn contact_score(
     let mut diff = Mat::default();
     core::absdiff(&b, &a, &mut diff).op("contact: difference")?;
     let sigma = noise_sigma(&diff)?.max(0.5);
-    let centre = [tip_px[0] + 18.0 * ahead[0], tip_px[1] + 18.0 * ahead[1]];
-    let half = 14;
+    let centre = [tip_px[0] + 6.0 * ahead[0], tip_px[1] + 6.0 * ahead[1]];
+    let half = 5;
     let x0 = (centre[0].round() as i32 - half).clamp(0, diff.cols() - 1);
     let y0 = (centre[1].round() as i32 - half).clamp(0, diff.rows() - 1);
     let roi = Rect::new(
@@ -172,22 +172,4 @@ pub fn contact_score(
     let window = diff.roi(roi).op("contact: window")?;
     let mean = core::mean_def(&window).op("contact: mean")?;
     Ok(mean[0] / sigma)
-}
-
-/// Sharpness of the needle tip: variance of the Laplacian in a 48 × 48 px box around `tip_px`
-/// (seed 000 eq. 4's focus score on a window).
-pub fn tip_sharpness(frame: &Mat, tip_px: [f64; 2]) -> Result<f64, VisionError> {
-    let g = gray(frame)?;
-    let half = 24;
-    let x0 = (tip_px[0].round() as i32 - half).clamp(0, (g.cols() - 2 * half).max(0));
-    let y0 = (tip_px[1].round() as i32 - half).clamp(0, (g.rows() - 2 * half).max(0));
-    let roi = Rect::new(x0, y0, (2 * half).min(g.cols()), (2 * half).min(g.rows()));
-    let window = g.roi(roi).op("sharpness: window")?;
-    let mut lap = Mat::default();
-    imgproc::laplacian(&window, &mut lap, core::CV_32F, 1, 1.0, 0.0, core::BORDER_REFLECT)
-        .op("sharpness: laplacian")?;
-    let mut mean = Scalar::default();
-    let mut dev = Scalar::default();
-    core::mean_std_dev(&lap, &mut mean, &mut dev, &core::no_array()).op("sharpness: variance")?;
-    Ok(dev[0] * dev[0])
 }

@@ -36,6 +36,15 @@ impl InjectionPoints {
         }
     }
 
+    /// True when A → B is the seed's 45° diagonal with equal x and z travel and no y travel
+    /// (within 1 µm): then a fast move, every axis at the same top speed for the same time,
+    /// runs along the straight diagonal itself.
+    pub fn is_equal_axis_diagonal(&self) -> bool {
+        let (a, b) = (self.standby_point_um, self.injection_point_um);
+        let (dx, dy, dz) = ((b[0] - a[0]).abs(), (b[1] - a[1]).abs(), (b[2] - a[2]).abs());
+        (dx - dz).abs() <= 1.0 && dy <= 1.0 && dx > 0.0
+    }
+
     /// The lowest needle height (µm, manipulator z) at which the XY stage may move: halfway
     /// between the agarose surface at B and standby height A.
     pub fn safe_height_um(&self) -> f64 {
@@ -67,5 +76,12 @@ mod tests {
         assert_eq!(p.standby_point_um, [10500.0, 12500.0, 12000.0]);
         assert_eq!(p.safe_height_um(), 11000.0);
         assert_eq!(p.safe_waypoint_um(), [11500.0, 12500.0, 11000.0]);
+        assert!(p.is_equal_axis_diagonal());
+        let edited = InjectionPoints {
+            standby_point_um: [10_000.0, 12_500.0, 12_000.0],
+            ..p
+        };
+        assert!(!edited.is_equal_axis_diagonal());
+        assert!(!InjectionPoints::holding([1.0, 2.0, 3.0]).is_equal_axis_diagonal());
     }
 }

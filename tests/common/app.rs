@@ -50,7 +50,8 @@ pub fn harness(options: &AppOptions) -> Harness<'static, MicroinjectApp> {
         .build_ui_state(|ui, app: &mut MicroinjectApp| app.ui(ui), app)
 }
 
-/// Open the Login window if needed, type `name` and `password`, press Log in.
+/// Open the Login window if needed, type `name` and `password`, press Log in, and wait for the
+/// worker's answer.
 pub fn log_in(h: &mut Harness<'_, MicroinjectApp>, name: &str, password: &str) {
     if h.query_by_label("Log in").is_none() {
         h.get_by_label("Login").click();
@@ -67,6 +68,17 @@ pub fn log_in(h: &mut Harness<'_, MicroinjectApp>, name: &str, password: &str) {
     pw.type_text(password);
     h.run_steps(2);
     h.get_by_label("Log in").click();
+    h.run_steps(2);
+    // The password is checked on a worker thread while the window says "checking…".
+    let started = Instant::now();
+    while h.query_by_label("checking…").is_some() {
+        assert!(
+            started.elapsed() < std::time::Duration::from_secs(30),
+            "the login check never answered"
+        );
+        std::thread::sleep(std::time::Duration::from_millis(20));
+        h.step();
+    }
     h.run_steps(3);
 }
 

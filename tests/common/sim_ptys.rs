@@ -3,8 +3,8 @@
 
 use microinject::devices::drivers::sutter_mpc200::{Mpc200, Mpc200Config};
 use microinject::devices::drivers::thorlabs_apt::{Bbd103, Bbd103Config};
-use microinject::sim::pty::SimDevices;
 use microinject::sim::devices::SimRigConfig;
+use microinject::sim::pty::SimDevices;
 
 /// The MPC-200 and BBD103 simulators on fresh ptys.
 pub fn sims() -> SimDevices {

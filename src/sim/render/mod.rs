@@ -1,8 +1,10 @@
 //! Rendering what the simulated stereo microscope sees of the MAM dish (seed 001 Fig. 1a-i,
-//! Fig. 1c, Fig. 7): agarose and grooves, impurities, specimens, defocus, the needle, uneven
+//! Fig. 1c, Fig. 7): agarose and grooves, impurities, specimens, defocus, the needle and the
+//! dimple its tip presses into the agarose, uneven
 //! illumination and sensor noise, plus the ground truth of where each specimen is.
 
 mod background;
+mod dimple;
 mod draw;
 mod embryo;
 mod impurities;
@@ -87,6 +89,9 @@ pub fn render(
                 Body::Embryo(e) => embryo::draw(&mut img, &ctx, e)?,
                 Body::Larva(l) => larva::draw(&mut img, &ctx, l)?,
             }
+        }
+        if let Some(tip) = view.needle_tip_rel_axis_um {
+            dimple::draw(&mut img, &ctx, camera, tip)?;
         }
         let mut img = optics::blurred(&img, camera.blur_sigma_px(view.focus_error_um))?;
         if let Some(tip) = view.needle_tip_rel_axis_um {

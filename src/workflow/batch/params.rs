@@ -27,7 +27,10 @@ pub struct BatchParams {
     pub stage_from_pixel: StageFromPixel,
     /// Recognition parameters (seed 001 eq. 1–11).
     pub yolk: YolkParams,
-    /// Needle speed below the safe height, along the 45° diagonal (the puncture itself).
+    /// Needle speed below the safe height, along the 45° diagonal (the puncture itself): the
+    /// fast move when A → B has equal x and z travel (every axis at the same top speed then
+    /// keeps the tip on the straight diagonal), else the MPC-200's straight-line move at
+    /// its top velocity step ([`PUNCTURE_SPEED`]), which follows any line.
     pub puncture_speed: MoveSpeed,
     /// Needle speed above the safe height, between standby A and the diagonal's safe point.
     pub clear_speed: MoveSpeed,
@@ -49,7 +52,11 @@ impl BatchParams {
             points,
             stage_from_pixel,
             yolk,
-            puncture_speed: PUNCTURE_SPEED,
+            puncture_speed: if points.is_equal_axis_diagonal() {
+                MoveSpeed::Fast
+            } else {
+                PUNCTURE_SPEED
+            },
             clear_speed: MoveSpeed::Fast,
             pace: Duration::ZERO,
             image_dir,

@@ -5,12 +5,16 @@
 //!
 //! 1. A reference frame with the needle where it is; then the needle advances along +x (the
 //!    seed's needle comes in from −x) until a needle-sized change shows a tip in the frame.
-//! 2. Two small moves (+x, +y) measure how needle µm map onto image px.
-//! 3. The tip is servoed onto the image centre.
-//! 4. The needle goes down in steps, sharpest tip first (it reaches the focal plane, the
-//!    agarose surface), then in fine steps until the agarose ahead of the tip changes (the
-//!    dimple of contact, seed 000 III-D's frame difference). The last position before contact,
-//!    re-centred, is B.
+//! 2. The needle goes down in coarse steps, the tip found again in every frame, until its
+//!    sighting holds still (out of focus, the blur halo drags the sighting ahead of the tip;
+//!    it holds still as the tip comes into focus at the agarose surface), then rises above it.
+//! 3. Two small moves (+x, +y) measure how needle µm map onto image px, and the tip is servoed
+//!    onto the image centre.
+//! 4. The needle goes down in fine steps until the agarose just ahead of the tip changes (the
+//!    dimple of contact, seed 000 III-D's frame difference). The last position before contact
+//!    is B.
+//!
+//! The view must show clear agarose at the centre: the tip goes down to the surface there.
 //!
 //! The stage does not move: the interlocks hold throughout (the needle goes down only while the
 //! stage is at rest).
@@ -19,7 +23,7 @@ use super::error::CalibrationError;
 use super::StageFromPixel;
 use crate::devices::MoveSpeed;
 use crate::tasks::Cancel;
-use crate::vision::needle_tip::{contact_score, find_needle, tip_sharpness};
+use crate::vision::needle_tip::{contact_score, find_needle};
 use crate::workflow::RigDevices;
 use crate::workflow::frames::FrameSource;
 use crate::workflow::rig::WorkflowError;
@@ -33,9 +37,18 @@ const SEARCH_STEPS: usize = 12;
 /// Moves that measure needle µm → image px, µm.
 const PROBE_UM: f64 = 150.0;
 /// Coarse descent step, µm.
-const COARSE_STEP_UM: f64 = 50.0;
-/// Fine descent step near the surface, µm.
-const FINE_STEP_UM: f64 = 5.0;
+const COARSE_STEP_UM: f64 = 100.0;
+/// The tip counts as sharp once its sighting moves less than this between coarse steps: far
+/// out of focus the blur halo drags the sighting ahead of the tip, and it shrinks back as the
+/// needle comes down into focus.
+const TIP_STEADY_PX: f64 = 1.0;
+/// Coarse steps with a steady tip that mean it is near the focal plane (the agarose surface).
+const FOCUS_STEADY_STEPS: usize = 2;
+/// How far the needle rises from where the tip came into focus, µm: more than the depth of
+/// field, so the fine descent starts above the surface.
+const RISE_AFTER_FOCUS_UM: f64 = 300.0;
+/// Fine descent step near the surface, µm (the accuracy of B in z).
+const FINE_STEP_UM: f64 = 10.0;
 /// Most descent, µm, before giving up (the needle never went lower than this below its start).
 const MAX_DESCENT_UM: f64 = 4000.0;
 /// Contact: the agarose ahead of the tip changed by this many noise σ.
@@ -105,39 +118,31 @@ pub fn find_injection_point(
             search_step * SEARCH_STEPS as f64 / 1000.0
         )));
     };
-    let px_per_um = probe(rig, frames, &reference, at, t0, cancel)?;
+    tracing::debug!(?at, tip_px = ?t0, "needle tip in view");
     let mut tip_px = t0;
-    centre_tip(rig, frames, &reference, &mut at, &mut tip_px, px_per_um, centre, cancel)?;
-    let ahead = direction(px_per_um);
-    let mut best = (f64::MIN, at);
-    let mut frame_before = frame(rig, frames, cancel)?;
-    loop {
+    let mut steady = 0;
+    while steady < FOCUS_STEADY_STEPS {
         if start[2] - at[2] > MAX_DESCENT_UM {
             return Err(not_found("the tip never came into focus".into()));
         }
         at[2] -= COARSE_STEP_UM;
         move_needle(rig, at, cancel)?;
-        let f = frame(rig, frames, cancel)?;
-        let s = tip_sharpness(&f, tip_px).map_err(|e| not_found(e.to_string()))?;
-        let touched = contact_score(&frame_before, &f, tip_px, ahead)
-            .map_err(|e| not_found(e.to_string()))?
-            > CONTACT_SCORE;
-        frame_before = f;
-        if touched {
-            break;
-        }
-        if s > best.0 {
-            best = (s, at);
-        } else if best.1[2] - at[2] >= 3.0 * COARSE_STEP_UM {
-            break;
-        }
+        let seen = tip(rig, frames, &reference, cancel)?.unwrap_or(tip_px);
+        let moved = (seen[0] - tip_px[0]).hypot(seen[1] - tip_px[1]);
+        tracing::debug!(z = at[2], ?seen, moved, "coarse descent");
+        steady = if moved < TIP_STEADY_PX { steady + 1 } else { 0 };
+        tip_px = seen;
     }
-    at = best.1;
-    at[2] += 2.0 * COARSE_STEP_UM;
+    at[2] += RISE_AFTER_FOCUS_UM;
     move_needle(rig, at, cancel)?;
+    let t1 = tip(rig, frames, &reference, cancel)?
+        .ok_or_else(|| not_found("the tip left the view after focusing".into()))?;
+    let px_per_um = probe(rig, frames, &reference, at, t1, cancel)?;
+    tracing::debug!(?px_per_um, "needle µm → image px");
     centre_tip(rig, frames, &reference, &mut at, &mut tip_px, px_per_um, centre, cancel)?;
+    let ahead = direction(px_per_um);
     let mut before = frame(rig, frames, cancel)?;
-    let floor = at[2] - 6.0 * COARSE_STEP_UM;
+    let floor = at[2] - 3.0 * RISE_AFTER_FOCUS_UM;
     loop {
         let next = [at[0], at[1], at[2] - FINE_STEP_UM];
         if next[2] < floor {
@@ -147,6 +152,7 @@ pub fn find_injection_point(
         let f = frame(rig, frames, cancel)?;
         let score =
             contact_score(&before, &f, tip_px, ahead).map_err(|e| not_found(e.to_string()))?;
+        tracing::debug!(z = next[2], score, "fine descent");
         if score > CONTACT_SCORE {
             move_needle(rig, at, cancel)?;
             return Ok(at);
@@ -191,7 +197,8 @@ fn direction(px_per_um: [[f64; 2]; 2]) -> [f64; 2] {
     [dx / n, dy / n]
 }
 
-/// Servo the tip onto `centre`: solve the px offset through `px_per_um`, move, look again.
+/// Servo the tip onto `centre`: look, solve the px offset through `px_per_um`, move, look again
+/// (at most five times); `tip_px` ends as the last sighting.
 #[allow(clippy::too_many_arguments)]
 fn centre_tip(
     rig: &mut RigDevices,
@@ -206,6 +213,8 @@ fn centre_tip(
     let [[a, c], [b, d]] = px_per_um;
     let det = a * d - b * c;
     for _ in 0..5 {
+        *tip_px = tip(rig, frames, reference, cancel)?
+            .ok_or_else(|| not_found("the tip left the view while centring".into()))?;
         let e = [centre[0] - tip_px[0], centre[1] - tip_px[1]];
         if e[0].hypot(e[1]) <= CENTRED_PX {
             return Ok(());
@@ -214,8 +223,6 @@ fn centre_tip(
         at[0] += du[0];
         at[1] += du[1];
         move_needle(rig, *at, cancel)?;
-        *tip_px = tip(rig, frames, reference, cancel)?
-            .ok_or_else(|| not_found("the tip left the view while centring".into()))?;
     }
     Ok(())
 }

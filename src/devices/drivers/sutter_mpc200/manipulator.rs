@@ -58,7 +58,10 @@ impl<T: Transport> Manipulator for Mpc200<T> {
                 .ok_or_else(|| invalid(format!("{t} µm is outside 0..25000 µm")))?;
         }
         let (command, speed_um_s) = match speed {
-            MoveSpeed::Fast => (MoveCommand::Fast(FastMove { target }), self.config.fast_um_s),
+            MoveSpeed::Fast => (
+                MoveCommand::Fast(FastMove { target }),
+                self.config.fast_um_s,
+            ),
             MoveSpeed::StraightLine { v } => {
                 let cmd = StraightLineMove::new(v, target)
                     .ok_or_else(|| invalid(format!("velocity {v} is outside 0..=15")))?;

@@ -23,4 +23,6 @@ pub mod reply;
 pub use driver::{Mpc200, Mpc200Config};
 
 #[cfg(test)]
+mod pending_tests;
+#[cfg(test)]
 mod tests;

@@ -148,8 +148,7 @@ impl<T: Transport> Bbd103<T> {
     ) -> Result<Vec<C::Response>, DeviceError> {
         let timeout = timeout.unwrap_or(self.config.reply_timeout);
         if self.pending.is_none() {
-            self.link.purge_input().map_err(|e| self.gone(C::NAME, e))?;
-            self.parser = FrameParser::new();
+            self.drop_stale_input(C::NAME)?;
         }
         for c in commands {
             self.post(&c.to_message(), C::NAME)?;
@@ -170,6 +169,13 @@ impl<T: Transport> Bbd103<T> {
             })?;
         }
         Ok(replies.into_iter().flatten().collect())
+    }
+
+    /// Drop every byte received and not yet read, and any partial frame.
+    pub(super) fn drop_stale_input(&mut self, command: &'static str) -> Result<(), DeviceError> {
+        self.link.purge_input().map_err(|e| self.gone(command, e))?;
+        self.parser = FrameParser::new();
+        Ok(())
     }
 
     /// Read messages until `take` says all it waits for arrived, sending the keep-alive while
@@ -201,7 +207,11 @@ impl<T: Transport> Bbd103<T> {
     /// Everything that has already arrived, read without waiting (status updates and the ends
     /// of a pending move are noted; nothing else is waited for).
     pub(super) fn read_arrived(&mut self, command: &'static str) -> Result<(), DeviceError> {
-        while self.read_messages(command, Duration::ZERO, &mut |_| false)?.0 > 0 {}
+        while self
+            .read_messages(command, Duration::ZERO, &mut |_| false)?
+            .0
+            > 0
+        {}
         Ok(())
     }
 
@@ -238,8 +248,7 @@ impl<T: Transport> Bbd103<T> {
                 reason,
             };
             let frame = frame.map_err(|e| protocol(e.to_string()))?;
-            let Some(m) = Message::from_frame(&frame).map_err(|e| protocol(e.to_string()))?
-            else {
+            let Some(m) = Message::from_frame(&frame).map_err(|e| protocol(e.to_string()))? else {
                 continue;
             };
             self.note_status(&m);

@@ -28,6 +28,8 @@ pub mod wire;
 pub use driver::{Bbd103, Bbd103Config};
 
 #[cfg(test)]
+mod motion_tests;
+#[cfg(test)]
 mod scripted_tests;
 #[cfg(test)]
 mod tests;

@@ -41,8 +41,8 @@ impl PendingMove {
 }
 
 impl<T: Transport> Bbd103<T> {
-    /// Turn status updates on and send one motion per bay (X, Y); returns at once, the ends
-    /// owed within `timeout`.
+    /// Drop stale input, turn status updates on and send one motion per bay (X, Y); returns at
+    /// once, the ends owed within `timeout`.
     pub(super) fn start_motion(
         &mut self,
         motions: [Motion; 2],
@@ -50,6 +50,7 @@ impl<T: Transport> Bbd103<T> {
         operation: &'static str,
     ) -> Result<(), DeviceError> {
         self.ensure_idle(operation)?;
+        self.drop_stale_input(operation)?;
         let [x, y] = self.config.bays;
         let [mx, my] = motions;
         let moves = [
@@ -161,7 +162,10 @@ impl<T: Transport> Bbd103<T> {
 
     /// A MOVE_STOPPED the host did not ask for (a limit, a motion error) fails the motion.
     fn check_ends(&self, p: &PendingMove) -> Result<(), DeviceError> {
-        if p.ends.iter().any(|e| matches!(e, Some(MotionEnd::Stopped(_)))) {
+        if p.ends
+            .iter()
+            .any(|e| matches!(e, Some(MotionEnd::Stopped(_))))
+        {
             return Err(DeviceError::Failed {
                 device: self.name.clone(),
                 operation: p.operation,

@@ -9,22 +9,24 @@ use crate::tasks::Cancel;
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
-const X: u8 = 0x21;
-const Y: u8 = 0x22;
+pub(super) const X: u8 = 0x21;
+pub(super) const Y: u8 = 0x22;
 
-fn reply(m: Message) -> Answer {
+pub(super) fn reply(m: Message) -> Answer {
     Answer::Reply(m.to_bytes())
 }
 
+/// MLS203 velocity parameters: 250 mm/s, 2000 mm/s² in BBD10x units.
+pub(super) const MLS203_PARAMS: VelParams = VelParams {
+    min_velocity: 0,
+    acceleration: 27_487,
+    max_velocity: 33_554_432,
+};
+
 /// The answers to `connect`: stop updates ×2, then per bay: bay used, enable, velocity.
-fn connect_script() -> Vec<Answer> {
-    let params = VelParams {
-        min_velocity: 0,
-        acceleration: 27_487,
-        max_velocity: 33_554_432,
-    };
+fn connect_script(params: [VelParams; 2]) -> Vec<Answer> {
     let mut s = vec![Answer::Silence, Answer::Silence];
-    for (bay, addr) in [(0, X), (1, Y)] {
+    for ((bay, addr), params) in [(0, X), (1, Y)].into_iter().zip(params) {
         s.push(reply(Message::RackGetBayUsed { bay, state: 1 }));
         s.push(Answer::Silence);
         s.push(reply(Message::GetVelParams { addr, params }));
@@ -32,11 +34,19 @@ fn connect_script() -> Vec<Answer> {
     s
 }
 
-type Sent = Arc<Mutex<Vec<Vec<u8>>>>;
+pub(super) type Sent = Arc<Mutex<Vec<Vec<u8>>>>;
 
 /// A driver connected over the fake, with `extra` answers after the connect script.
-fn connect(extra: Vec<Answer>) -> (Bbd103<ScriptedTransport>, Sent) {
-    let mut script = connect_script();
+pub(super) fn connect(extra: Vec<Answer>) -> (Bbd103<ScriptedTransport>, Sent) {
+    connect_with([MLS203_PARAMS; 2], extra)
+}
+
+/// [`connect`] with the bays reporting `params`.
+pub(super) fn connect_with(
+    params: [VelParams; 2],
+    extra: Vec<Answer>,
+) -> (Bbd103<ScriptedTransport>, Sent) {
+    let mut script = connect_script(params);
     script.extend(extra);
     let link = ScriptedTransport::new(script);
     let sent = Arc::clone(&link.sent);
@@ -48,7 +58,7 @@ fn connect(extra: Vec<Answer>) -> (Bbd103<ScriptedTransport>, Sent) {
     (d, sent)
 }
 
-fn sent(log: &Sent) -> Vec<Vec<u8>> {
+pub(super) fn sent(log: &Sent) -> Vec<Vec<u8>> {
     log.lock().unwrap().clone()
 }
 

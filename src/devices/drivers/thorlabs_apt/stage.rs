@@ -110,7 +110,11 @@ impl<T: Transport> Bbd103<T> {
 }
 
 /// [`DeviceError::Cancelled`] when Stop was raised before `operation` began: nothing moves.
-fn not_cancelled(device: &str, operation: &'static str, cancel: &Cancel) -> Result<(), DeviceError> {
+fn not_cancelled(
+    device: &str,
+    operation: &'static str,
+    cancel: &Cancel,
+) -> Result<(), DeviceError> {
     if cancel.is_cancelled() {
         return Err(DeviceError::cancelled(device, operation));
     }
@@ -138,7 +142,11 @@ impl<T: Transport> XyStage for Bbd103<T> {
     fn kinematics(&self) -> AxisKinematics {
         let lowest = |f: fn(&VelParams) -> f64, datasheet: f64| {
             let v = self.velocity.iter().map(f).fold(f64::INFINITY, f64::min);
-            if v.is_finite() && v > 0.0 { v } else { datasheet }
+            if v.is_finite() && v > 0.0 {
+                v
+            } else {
+                datasheet
+            }
         };
         AxisKinematics {
             vmax_um_s: lowest(
