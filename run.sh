@@ -5,7 +5,10 @@ set -euo pipefail
 cd "$(dirname "$0")"
 source scripts/setup.sh
 microinject_setup
-cargo build --bin microinject
+# All targets, as ./test.sh builds them: the app and the tests then share one set of
+# dependency builds (a binary-only build resolves the dependencies' features differently and
+# would compile most of them a second time).
+cargo build --all-targets
 bin="$CARGO_TARGET_DIR/debug/microinject"
 if [ -z "${DISPLAY:-}" ] && [ -z "${WAYLAND_DISPLAY:-}" ]; then
   echo "microinject: no display; running under Xvfb (xvfb-run)" >&2

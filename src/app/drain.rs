@@ -8,11 +8,13 @@ use super::run_metrics::RunPanel;
 use super::running_status::RigState;
 use super::running_status::RunningStatus;
 use crate::store::Outcome;
+use crate::runtime::vision::VisionEvent;
 use crate::tasks::{Event, LogLevel};
 use crate::vision::zebrafish::Outcome as Recognised;
 use crate::workflow::RigEvent;
 use crate::workflow::batch::BatchEvent;
 use std::collections::VecDeque;
+use std::sync::Arc;
 use std::time::Instant;
 
 impl MicroinjectApp {
@@ -88,7 +90,7 @@ impl MicroinjectApp {
     pub(super) fn drain_vision(&mut self, ctx: &egui::Context) {
         for event in self.vision.events.try_iter().collect::<Vec<_>>() {
             match event {
-                Event::Data(r) if r.generation == self.recognition_generation => {
+                VisionEvent::Done(r) if r.generation == self.recognition_generation => {
                     self.image.set_steps(ctx, r.steps);
                     let (overlay, line) = match &r.outcome {
                         Recognised::Found {
@@ -125,13 +127,15 @@ impl MicroinjectApp {
                     self.image.overlay = Some(overlay);
                     self.status.push(LogLevel::Info, line);
                 }
-                Event::Failed { error, .. } => {
+                VisionEvent::Failed { generation, error }
+                    if generation == self.recognition_generation =>
+                {
                     self.status.push(
                         LogLevel::Error,
                         format!("Visual recognition failed: {error}"),
                     );
                 }
-                _ => {}
+                VisionEvent::Done(_) | VisionEvent::Failed { .. } => {}
             }
         }
     }
@@ -156,7 +160,7 @@ impl MicroinjectApp {
             self.live_frames.pop_front();
         }
         if matches!(self.image.source, ViewSource::Live | ViewSource::Empty) {
-            self.displayed_bgr = Some(frame.bgr);
+            self.displayed_bgr = Some(Arc::new(frame.bgr));
             self.image.show(ctx, frame.rgb, ViewSource::Live);
         }
     }
@@ -167,7 +171,7 @@ impl MicroinjectApp {
                 Background::Folder(folder) => self.pictures.set_folder(folder),
                 Background::Picture(path, Ok((rgb, bgr))) => {
                     self.pictures.selected = Some(path.clone());
-                    self.displayed_bgr = Some(bgr);
+                    self.displayed_bgr = Some(Arc::new(bgr));
                     self.image.show(ctx, rgb, ViewSource::Picture(path));
                 }
                 Background::Picture(path, Err(e)) => {

@@ -33,7 +33,7 @@ impl MicroinjectApp {
                     r.board.stop();
                 }
                 self.imd.stop();
-                self.vision.board.stop();
+                self.vision.cancel_waiting();
                 self.status.push(
                     LogLevel::Warn,
                     "Stop pressed: all motion halted, queue cleared",
@@ -221,7 +221,7 @@ impl MicroinjectApp {
             self.image.source = ViewSource::Frozen;
         }
         self.recognition_generation += 1;
-        self.vision.board.submit(RecognizeTask {
+        self.vision.submit(RecognizeTask {
             frame,
             params: self.vision_params.params.clone(),
             generation: self.recognition_generation,

@@ -90,7 +90,7 @@ pub struct MicroinjectApp {
     pub(super) repaint: Arc<OnceLock<egui::Context>>,
     pub(super) background: (Sender<Background>, Receiver<Background>),
     /// The BGR image in the large view (live frame, snap or picture), for recognition.
-    pub(super) displayed_bgr: Option<Mat>,
+    pub(super) displayed_bgr: Option<Arc<Mat>>,
     /// Generation of the newest recognition asked for; older results are dropped.
     pub(super) recognition_generation: u64,
     pub(super) frame_times_ms: VecDeque<f64>,

@@ -14,6 +14,12 @@ pub mod referee;
 pub mod render;
 pub mod scene;
 pub mod specimen;
+/// A second, independent frame generator for the recognition tests (OpenCV primitives, its own
+/// look, light and a true scale off the nominal by up to ±15 %). It stays apart from the
+/// MAM renderer on purpose: the detector must hold on frames the rig's own simulator did not
+/// draw, so its tests are not the simulator agreeing with itself.
+#[cfg(test)]
+pub(crate) mod synth;
 
 pub use camera_model::{CameraModel, Illumination, PixelMap, View};
 pub use impurity::Impurity;

@@ -110,6 +110,8 @@ mod tests {
             stage_um: None,
             volume_nl: Some(2.0),
             success: Some(success),
+            success_by: Some("auto".into()),
+            tries: 1,
             cycle_s,
             detect_real_ms: None,
             note: String::new(),

@@ -9,7 +9,7 @@ use opencv::prelude::*;
 use super::background::Polarity;
 use super::detect::{detect_yolk, detect_yolk_fast};
 use super::params::YolkParams;
-use super::synth::{Kind, UM_PER_PX, render};
+use crate::sim::synth::{Kind, UM_PER_PX, render};
 
 /// Writes `image` to `/tmp/vision/{name}.png` for viewing.
 fn write(name: &str, image: &Mat) {

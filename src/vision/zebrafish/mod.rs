@@ -41,8 +41,6 @@ mod figures;
 #[cfg(test)]
 mod scenarios;
 #[cfg(test)]
-mod synth;
-#[cfg(test)]
 mod timing;
 
 pub use detect::{StepImages, YolkDetection, detect_yolk, detect_yolk_fast};

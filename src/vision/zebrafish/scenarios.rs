@@ -5,7 +5,7 @@ use opencv::imgproc;
 
 use super::detect::{detect_yolk, detect_yolk_fast};
 use super::params::YolkParams;
-use super::synth::{Kind, Scene, UM_PER_PX, render};
+use crate::sim::synth::{Kind, Scene, UM_PER_PX, render};
 use super::target::{NotFoundReason, Outcome};
 
 fn params() -> YolkParams {

@@ -32,6 +32,21 @@ impl Manipulator for FakeStage {
     fn limits_um(&self) -> [AxisLimits; 3] {
         self.limits
     }
+    fn kinematics(&self) -> crate::devices::AxisKinematics {
+        crate::devices::AxisKinematics {
+            vmax_um_s: f64::INFINITY,
+            accel_um_s2: f64::INFINITY,
+        }
+    }
+    fn start_move_to_um(&mut self, _: [f64; 3], _: MoveSpeed) -> Result<(), DeviceError> {
+        unreachable!("bug: autofocus moves the stage with move_to_um only")
+    }
+    fn wait_for_move(&mut self, _: &Cancel) -> Result<(), DeviceError> {
+        Ok(())
+    }
+    fn is_moving(&mut self) -> Result<bool, DeviceError> {
+        Ok(false)
+    }
     fn move_to_um(
         &mut self,
         target_um: [f64; 3],
