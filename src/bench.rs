@@ -6,13 +6,14 @@ use crate::cli::{DEFAULT_LAYOUT, resolve_shipped};
 use crate::layout::MamLayout;
 use crate::runtime::RigStartOptions;
 use crate::runtime::grabber::mat_to_color_image;
-use crate::sim::Illumination;
+use crate::devices::Illumination;
 use crate::workflow::frames::FrameSource;
 use opencv::prelude::MatTraitConst;
 use std::path::Path;
 use std::time::{Duration, Instant};
 
 pub mod batch;
+pub mod focus;
 pub mod imd;
 pub mod pose;
 pub mod stop;
@@ -101,7 +102,7 @@ pub fn run(which: BenchCommand) -> anyhow::Result<()> {
         BenchCommand::Stop { trials, seed } => stop::run(trials, seed),
         BenchCommand::Focus { starts, seed } => {
             let model = crate::sim::imd::stereoscope::StereoscopeModel::default();
-            let study = crate::workflow::imd::focus_study::focus_study(starts, seed, &model)?;
+            let study = focus::focus_study(starts, seed, &model)?;
             print!("{study}");
             Ok(())
         }

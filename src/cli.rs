@@ -3,7 +3,7 @@
 use crate::app::{AppOptions, MicroinjectApp};
 use crate::auth::{UserCommand, default_users_path, run_user_command};
 use crate::runtime::RigStartOptions;
-use crate::sim::Illumination;
+use crate::devices::Illumination;
 use clap::{Parser, Subcommand, ValueEnum};
 use std::path::{Path, PathBuf};
 

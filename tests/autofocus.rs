@@ -6,7 +6,7 @@
 //! runs with `-- --ignored`.
 
 use microinject::sim::imd::stereoscope::{SampleHolder, StereoscopeModel, render_stereoscope};
-use microinject::workflow::imd::focus_study::{EPS_UM, FocusStudy, focus_study};
+use microinject::bench::focus::{EPS_UM, FocusStudy, focus_study};
 use std::time::Instant;
 
 fn check(study: &FocusStudy) {

@@ -68,7 +68,7 @@ impl MicroinjectApp {
             Command::SetIllumination(i) if logged_in => {
                 let microscope = self.rig.as_ref().and_then(|r| r.microscope.as_ref());
                 if let Some(m) = microscope {
-                    m.set_dark_background(i == crate::sim::Illumination::DarkBackground);
+                    m.set_illumination(i);
                     let words = format!("Illumination: {}", illumination_name(i));
                     self.status.push(LogLevel::Info, words);
                 } else {

@@ -2,7 +2,7 @@
 
 use super::command::Command;
 use crate::devices::InjectorSettings;
-use crate::sim::Illumination;
+use crate::devices::Illumination;
 use crate::workflow::InjectionPoints;
 use egui::{DragValue, Ui};
 

@@ -126,13 +126,23 @@ pub trait Injector: Send {
     fn inject(&mut self, cancel: &Cancel) -> Result<f64, DeviceError>;
 }
 
+/// How the dish is lit.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Illumination {
+    /// Transmitted light from below: specimens darker than the bright agarose (seed 001 Fig. 1a-i).
+    #[default]
+    BrightField,
+    /// Oblique or dark-field light: specimens brighter than a dark background.
+    DarkBackground,
+}
+
 /// The microscope's own controls where a driver can set them: the simulated microscope's
 /// focus knob and illumination. On a real rig these are set by hand and the role is absent.
 pub trait Microscope: Send + Sync {
     /// Move the focal plane to `focus_um` above the agarose surface.
     fn set_focus_um(&self, focus_um: f64);
-    /// Light the dish from below (bright field, `false`) or from the side (dark background).
-    fn set_dark_background(&self, dark: bool);
+    /// Light the dish this way from the next frame on.
+    fn set_illumination(&self, illumination: Illumination);
 }
 
 /// One camera frame: BGR 8-bit image and its capture time on the rig clock.

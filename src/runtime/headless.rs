@@ -139,7 +139,7 @@ pub fn open_headless_rig(
             config: Default::default(),
             layout: layout.clone(),
             seed,
-            illumination: crate::sim::Illumination::BrightField,
+            illumination: crate::devices::Illumination::BrightField,
             virtual_clock: true,
         },
         pty_simulators: None,

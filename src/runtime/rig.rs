@@ -9,7 +9,7 @@ use crate::layout::{LayoutError, MamLayout};
 use crate::rig::file::{RigError, RigFile};
 use crate::rig::{RigNames, RigOptions, RigRoles, open_rig};
 use crate::runtime::grabber::GrabberFrames;
-use crate::sim::Illumination;
+use crate::devices::Illumination;
 use crate::sim::plugin::SimSetup;
 use crate::store::{Journal, JournalError, RunInfo, TaughtPoint};
 use crate::tasks::{Event, TaskBoard};

@@ -173,7 +173,6 @@ fn recognize(task: &RecognizeTask) -> Result<Recognition, String> {
 mod tests {
     use super::*;
     use opencv::core::{CV_8UC3, Scalar};
-    use opencv::prelude::*;
 
     #[test]
     fn a_newer_request_replaces_a_waiting_one() {

@@ -1,15 +1,7 @@
 //! The simulated microscope camera's optics and what it looks at: camera model, view and
 //! illumination (seed 001 "Hardware system development": one sample per field of view).
 
-/// How the dish is lit.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
-pub enum Illumination {
-    /// Transmitted light from below: specimens darker than the bright agarose (seed 001 Fig. 1a-i).
-    #[default]
-    BrightField,
-    /// Oblique or dark-field light: specimens brighter than a dark background.
-    DarkBackground,
-}
+pub use crate::devices::Illumination;
 
 /// A stereo-microscope camera (Olympus SZ61 class, seed 001 Table 1) on the dish: sensor size,
 /// scale and the optics that blur, shade and add noise to the image.

@@ -59,12 +59,8 @@ impl Microscope for SimMicroscope {
         self.world.set_focus_um(focus_um);
     }
 
-    fn set_dark_background(&self, dark: bool) {
-        self.illumination.set(if dark {
-            Illumination::DarkBackground
-        } else {
-            Illumination::BrightField
-        });
+    fn set_illumination(&self, illumination: Illumination) {
+        self.illumination.set(illumination);
     }
 }
 

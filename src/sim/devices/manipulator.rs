@@ -2,19 +2,21 @@
 //! items 7–8; PROTOCOLS.md "Sutter MPC-200").
 
 use crate::devices::kinematics::Segment;
+use super::mover::{AxesHost, MoveModel, SimMover};
 use super::world::{SimWorld, positive};
-use crate::devices::limits::check_soft_limits;
-use crate::devices::{AxisKinematics, AxisLimits, DeviceError, Manipulator, MoveSpeed};
+use crate::devices::clock::Clock;
+use crate::devices::{AxisKinematics, AxisLimits, DeviceError, MoveSpeed};
 use crate::devices::drivers::sutter_mpc200::kinematics::{
     STRAIGHT_LINE_MAX_V, quantize_um, straight_line_speed_um_s,
 };
-use crate::tasks::Cancel;
+use std::time::Duration;
 use std::sync::Arc;
 
 const NAME: &str = "MPC-385 (simulated)";
 
-/// The simulated MPC-385. Moves run at constant speed (the controller's ramps are short
-/// against the ~4.65 mm/s top speed and are not modelled):
+/// The simulated MPC-385: the shared [`SimMover`] with the MPC-200's move model. Moves run at
+/// constant speed (the controller's ramps are short against the ~4.65 mm/s top speed and are
+/// not modelled):
 /// - [`MoveSpeed::Fast`]: each axis independently at the configured fast speed, so a diagonal
 ///   move is not a straight line and the axes arrive at different times (MPC-200 `4D`);
 /// - [`MoveSpeed::StraightLine`]: the longest axis at (v+1)·81.25 µm/s, the others
@@ -22,26 +24,63 @@ const NAME: &str = "MPC-385 (simulated)";
 ///
 /// Targets are rounded to 1/16 µm; like the MPC-200, a move whose every axis differs from the
 /// current position by less than 16 microsteps (1 µm) is ignored. Stop and
-/// [`Manipulator::halt`] stop at once where the manipulator is (MPC-200 interrupt `03`).
-pub struct SimManipulator {
+/// [`crate::devices::Manipulator::halt`] stop at once where the manipulator is (MPC-200
+/// interrupt `03`).
+pub type SimManipulator = SimMover<Mpc385>;
+
+/// The MPC-385's move model, with its speeds and travel from the world's configuration.
+pub struct Mpc385 {
     world: Arc<SimWorld>,
 }
 
-impl SimManipulator {
+impl SimMover<Mpc385> {
     /// The manipulator of the rig simulated by `world`.
     pub fn new(world: Arc<SimWorld>) -> Self {
-        Self { world }
+        let host: Arc<dyn AxesHost> = world.clone();
+        SimMover::with_model(host, Mpc385 { world })
+    }
+}
+
+impl AxesHost for SimWorld {
+    fn clock(&self) -> &Arc<dyn Clock> {
+        SimWorld::clock(self)
+    }
+    fn segment(&self) -> Segment<3> {
+        self.manipulator_segment()
+    }
+    fn set_segment(&self, segment: Segment<3>) {
+        self.set_manipulator_segment(segment);
+    }
+}
+
+impl MoveModel for Mpc385 {
+    fn name(&self) -> &'static str {
+        NAME
     }
 
-    /// The segment for a move from `start_um` to `target_um`, or an error naming the setting.
+    fn limits_um(&self) -> [AxisLimits; 3] {
+        self.world.config().manipulator_limits_um
+    }
+
+    fn kinematics(&self) -> AxisKinematics {
+        AxisKinematics {
+            vmax_um_s: self.world.config().manipulator_fast_um_s,
+            accel_um_s2: f64::INFINITY,
+        }
+    }
+
+    fn quantize(&self, p: [f64; 3]) -> [f64; 3] {
+        p.map(quantize_um)
+    }
+
     fn plan(
         &self,
+        now: Duration,
         start_um: [f64; 3],
         target_um: [f64; 3],
         speed: MoveSpeed,
     ) -> Result<Segment<3>, DeviceError> {
         const OP: &str = "move_to_um";
-        let now = self.world.clock().now();
         match speed {
             MoveSpeed::Fast => {
                 let fast = self.world.config().manipulator_fast_um_s;
@@ -71,94 +110,17 @@ impl SimManipulator {
         }
     }
 
-    fn stop_now(&self) {
-        let now = self.world.clock().now();
-        let stopped = self.world.manipulator_segment().stopped_at(now);
-        self.world.set_manipulator_segment(stopped);
-    }
-}
-
-impl Manipulator for SimManipulator {
-    fn name(&self) -> &str {
-        NAME
-    }
-
-    fn position_um(&mut self) -> Result<[f64; 3], DeviceError> {
-        Ok(self.world.manipulator_position_um())
-    }
-
-    fn limits_um(&self) -> [AxisLimits; 3] {
-        self.world.config().manipulator_limits_um
-    }
-
-    fn kinematics(&self) -> AxisKinematics {
-        AxisKinematics {
-            vmax_um_s: self.world.config().manipulator_fast_um_s,
-            accel_um_s2: f64::INFINITY,
-        }
-    }
-
-    fn is_moving(&mut self) -> Result<bool, DeviceError> {
-        Ok(self.world.manipulator_is_moving())
-    }
-
-    /// Checks soft limits (on the microstep-rounded target) and the speed before anything
-    /// changes, then moves, checking `cancel` at least every 5 ms of rig time.
-    fn move_to_um(
-        &mut self,
-        target_um: [f64; 3],
-        speed: MoveSpeed,
-        cancel: &Cancel,
-    ) -> Result<(), DeviceError> {
-        if cancel.is_cancelled() {
-            let target_um = target_um.map(quantize_um);
-            check_soft_limits(NAME, "move_to_um", target_um, self.limits_um())?;
-            self.plan(target_um, target_um, speed)?;
-            return Err(DeviceError::cancelled(NAME, "move_to_um"));
-        }
-        self.start_move_to_um(target_um, speed)?;
-        self.wait_for_move(cancel)
-    }
-
-    /// Checks soft limits and the speed, then installs the move's segment (a move below the
-    /// 1 µm resolution is ignored, as by the MPC-200).
-    fn start_move_to_um(
-        &mut self,
-        target_um: [f64; 3],
-        speed: MoveSpeed,
-    ) -> Result<(), DeviceError> {
-        let target_um = target_um.map(quantize_um);
-        check_soft_limits(NAME, "move_to_um", target_um, self.limits_um())?;
-        let start_um = self.world.manipulator_position_um();
-        let segment = self.plan(start_um, target_um, speed)?;
-        let below_resolution = (0..3).all(|i| (target_um[i] - start_um[i]).abs() < 1.0);
-        if !below_resolution {
-            self.world.set_manipulator_segment(segment);
-        }
-        Ok(())
-    }
-
-    /// Sleeps the rig clock in steps of at most 5 ms until the segment ends; on Stop, stops at
-    /// once where the manipulator is and returns [`DeviceError::Cancelled`].
-    fn wait_for_move(&mut self, cancel: &Cancel) -> Result<(), DeviceError> {
-        let end = self.world.manipulator_segment().end();
-        if self.world.wait_until(end, cancel) {
-            return Ok(());
-        }
-        self.stop_now();
-        Err(DeviceError::cancelled(NAME, "move_to_um"))
-    }
-
-    fn halt(&mut self) -> Result<(), DeviceError> {
-        self.stop_now();
-        Ok(())
+    fn ignores(&self, start: [f64; 3], target: [f64; 3]) -> bool {
+        (0..3).all(|i| (target[i] - start[i]).abs() < 1.0)
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::devices::Manipulator;
     use crate::sim::devices::world::testing::StopAt;
+    use crate::tasks::Cancel;
     use crate::sim::devices::{SimRig, SimRigConfig};
     use crate::tasks::StopSignal;
     use std::time::Duration;

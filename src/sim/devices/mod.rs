@@ -5,7 +5,8 @@
 //! |---|---|
 //! | [`world`] | the shared state: clock, config, stage/manipulator motion, focus, injection log |
 //! | [`stage`] | Thorlabs MLS203 on BBD103 |
-//! | [`manipulator`] | Sutter MPC-385 on MPC-200 |
+//! | [`mover`] | the one simulated three-axis mover (needle manipulator, IMD stage) |
+//! | [`manipulator`] | Sutter MPC-385 on MPC-200: the mover with its move model |
 //! | [`injector`] | Drummond Nanoject III |
 //! | [`pulse_log`] | its trigger pulses, counted in a file outside the process |
 //! | [`rig`] | the configuration and the assembled rig |
@@ -14,6 +15,7 @@
 pub mod camera;
 pub mod injector;
 pub mod manipulator;
+pub mod mover;
 pub mod pulse_log;
 pub mod rig;
 pub mod stage;

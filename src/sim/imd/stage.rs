@@ -1,47 +1,52 @@
-//! The simulated IMD stage as a [`Manipulator`]: trapezoidal moves on each axis, targets rounded
+//! The simulated IMD stage as a [`crate::devices::Manipulator`]: trapezoidal moves on each axis, targets rounded
 //! to whole steps of 0.924 µm (seed 000 IV-A), soft limits checked before anything moves. Its
 //! coordinates are the steps it was sent (the MM-500 cannot report positions, seed 000 II-A);
 //! where that puts the holder on the table is for the context cameras to find out.
 
 use super::world::ImdWorld;
-use crate::devices::limits::check_soft_limits;
+use crate::devices::clock::Clock;
 use crate::devices::kinematics::Segment;
-use crate::devices::{AxisKinematics, AxisLimits, DeviceError, Manipulator, MoveSpeed};
-use crate::tasks::Cancel;
+use crate::devices::{AxisKinematics, AxisLimits, DeviceError, MoveSpeed};
+use crate::sim::devices::mover::{AxesHost, MoveModel, SimMover};
 use std::sync::Arc;
+use std::time::Duration;
 
 const NAME: &str = "IMD stage (simulated)";
 
-/// The stage that carries the sample holder on the simulated IMD rig.
-pub struct SimImdStage {
+/// The stage that carries the sample holder on the simulated IMD rig: the shared [`SimMover`]
+/// with this stage's model. Every axis runs its own trapezoid at the configured speed and
+/// acceleration (the requested [`MoveSpeed`] is ignored: the stage has one speed); targets
+/// are rounded to whole steps of 0.924 µm.
+pub type SimImdStage = SimMover<ImdStageModel>;
+
+/// The IMD stage's move model, from the world's stage configuration.
+pub struct ImdStageModel {
     world: Arc<ImdWorld>,
 }
 
-impl SimImdStage {
+impl SimMover<ImdStageModel> {
     /// The stage of the rig simulated by `world`.
     pub fn new(world: Arc<ImdWorld>) -> Self {
-        Self { world }
-    }
-
-    fn quantize(&self, target_um: [f64; 3]) -> [f64; 3] {
-        let step = self.world.stage_config().step_um;
-        target_um.map(|x| (x / step).round() * step)
-    }
-
-    fn stop_now(&self) {
-        let now = self.world.clock().now();
-        let stopped = self.world.stage_segment().stopped_at(now);
-        self.world.set_stage_segment(stopped);
+        let host: Arc<dyn AxesHost> = world.clone();
+        SimMover::with_model(host, ImdStageModel { world })
     }
 }
 
-impl Manipulator for SimImdStage {
-    fn name(&self) -> &str {
-        NAME
+impl AxesHost for ImdWorld {
+    fn clock(&self) -> &Arc<dyn Clock> {
+        ImdWorld::clock(self)
     }
+    fn segment(&self) -> Segment<3> {
+        self.stage_segment()
+    }
+    fn set_segment(&self, segment: Segment<3>) {
+        self.set_stage_segment(segment);
+    }
+}
 
-    fn position_um(&mut self) -> Result<[f64; 3], DeviceError> {
-        Ok(self.world.stage_um_at(self.world.clock().now()))
+impl MoveModel for ImdStageModel {
+    fn name(&self) -> &'static str {
+        NAME
     }
 
     fn limits_um(&self) -> [AxisLimits; 3] {
@@ -56,65 +61,38 @@ impl Manipulator for SimImdStage {
         }
     }
 
-    fn move_to_um(
-        &mut self,
-        target_um: [f64; 3],
-        speed: MoveSpeed,
-        cancel: &Cancel,
-    ) -> Result<(), DeviceError> {
-        if cancel.is_cancelled() {
-            check_soft_limits(
-                NAME,
-                "move_to_um",
-                self.quantize(target_um),
-                self.limits_um(),
-            )?;
-            return Err(DeviceError::cancelled(NAME, "move_to_um"));
-        }
-        self.start_move_to_um(target_um, speed)?;
-        self.wait_for_move(cancel)
+    fn quantize(&self, p: [f64; 3]) -> [f64; 3] {
+        let step = self.world.stage_config().step_um;
+        p.map(|x| (x / step).round() * step)
     }
 
-    /// Every axis runs its own trapezoid at the configured speed and acceleration (`speed` is
-    /// ignored: this stage has one speed).
-    fn start_move_to_um(
-        &mut self,
-        target_um: [f64; 3],
+    fn plan(
+        &self,
+        now: Duration,
+        start: [f64; 3],
+        target: [f64; 3],
         _speed: MoveSpeed,
-    ) -> Result<(), DeviceError> {
-        let target_um = self.quantize(target_um);
-        check_soft_limits(NAME, "move_to_um", target_um, self.limits_um())?;
-        let now = self.world.clock().now();
-        let start_um = self.world.stage_um_at(now);
+    ) -> Result<Segment<3>, DeviceError> {
         let c = self.world.stage_config();
-        let segment = Segment::independent(now, start_um, target_um, c.vmax_um_s, c.accel_um_s2);
-        self.world.set_stage_segment(segment);
-        Ok(())
+        Ok(Segment::independent(
+            now,
+            start,
+            target,
+            c.vmax_um_s,
+            c.accel_um_s2,
+        ))
     }
 
-    fn wait_for_move(&mut self, cancel: &Cancel) -> Result<(), DeviceError> {
-        let end = self.world.stage_segment().end();
-        if self.world.wait_until(end, cancel) {
-            return Ok(());
-        }
-        self.stop_now();
-        Err(DeviceError::cancelled(NAME, "move_to_um"))
-    }
-
-    fn is_moving(&mut self) -> Result<bool, DeviceError> {
-        let now = self.world.clock().now();
-        Ok(self.world.stage_is_moving_at(now))
-    }
-
-    fn halt(&mut self) -> Result<(), DeviceError> {
-        self.stop_now();
-        Ok(())
+    fn ignores(&self, _start: [f64; 3], _target: [f64; 3]) -> bool {
+        false
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::devices::Manipulator;
+    use crate::tasks::Cancel;
     use crate::devices::clock::VirtualClock;
     use crate::sim::imd::ImdScene;
     use crate::sim::imd::world::ImdStageConfig;

@@ -3,7 +3,6 @@
 pub mod autofocus;
 pub mod context;
 pub mod fine_alignment;
-pub mod focus_study;
 pub mod recording;
 pub mod stage_alignment;
 pub mod trajectory;

@@ -2,7 +2,7 @@
 //! scan-and-parabola search, run on the simulated stereoscope from many random starts, with the
 //! images each took and its error against the true focus.
 
-use super::autofocus::FocusMethod;
+use crate::workflow::imd::autofocus::FocusMethod;
 use crate::sim::imd::stereoscope::{SampleHolder, StereoscopeModel, render_stereoscope};
 use crate::vision::VisionError;
 use crate::vision::focus::{
