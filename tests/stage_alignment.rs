@@ -8,7 +8,7 @@ use microinject::sim::imd::ImdScene;
 use microinject::sim::imd::rig::SimImdRig;
 use microinject::tasks::Cancel;
 use microinject::vision::pose::PoseRig;
-use microinject::workflow::imd::context::{ContextCameras, ContextFrame};
+use microinject::devices::context_cameras::{ContextCameras, ContextFrame};
 use microinject::workflow::imd::stage_alignment::{AlignmentError, AlignmentSettings, align_stage};
 use nalgebra::Vector2;
 use opencv::prelude::*;

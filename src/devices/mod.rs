@@ -4,6 +4,7 @@
 
 pub mod cameras;
 pub mod clock;
+pub mod context_cameras;
 pub mod drivers;
 pub mod error;
 pub mod kinematics;

@@ -13,7 +13,7 @@ use crate::vision::holder_edge::HolderEdge;
 use crate::vision::pose::PoseRig;
 use crate::vision::pose::pipeline::{FrameReport, PoseEstimate, PosePipeline};
 use crate::workflow::imd::autofocus::{AutofocusOutcome, AutofocusSettings, autofocus};
-use crate::workflow::imd::context::{ContextCameras, ContextFrame};
+use crate::devices::context_cameras::{ContextCameras, ContextFrame};
 use crate::workflow::imd::fine_alignment::{
     FineAlignmentError, FineAlignmentOutcome, StageAlignmentError, StageAlignmentSettings,
     align_and_centre,

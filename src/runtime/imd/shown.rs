@@ -8,7 +8,7 @@ use crate::tasks::TaskContext;
 use crate::vision::pose::geometry::{CameraPose, project};
 use crate::vision::pose::pipeline::FrameReport;
 use crate::vision::pose::{MarkerObservation, PoseRig};
-use crate::workflow::imd::context::ContextFrame;
+use crate::devices::context_cameras::ContextFrame;
 use nalgebra::{Point2, Point3, Vector3};
 use opencv::core::{Mat, Size};
 use opencv::imgproc;

@@ -7,7 +7,7 @@ use super::world::ImdWorld;
 use crate::devices::DeviceError;
 use crate::tasks::Cancel;
 use crate::vision::pose::PoseRig;
-use crate::workflow::imd::context::{ContextCameras, ContextFrame, FrameSchedule};
+use crate::devices::context_cameras::{ContextCameras, ContextFrame, FrameSchedule};
 use std::sync::Arc;
 use std::time::Duration;
 

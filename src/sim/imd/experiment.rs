@@ -7,7 +7,7 @@ use super::{ImdScene, ImdStageConfig, ImdWorld, SimImdStage};
 use crate::devices::VirtualClock;
 use crate::devices::clock::Clock;
 use crate::tasks::Cancel;
-use crate::workflow::imd::context::ContextCameras;
+use crate::devices::context_cameras::ContextCameras;
 use crate::workflow::imd::recording::Recording;
 use crate::workflow::imd::trajectory::{
     StageTruth, TrajectoryError, TrajectoryRecord, TrajectorySettings, run_trajectory,

@@ -147,12 +147,12 @@ pub struct StageAlignmentOutcome {
 /// the stereoscope view.
 pub fn align_and_centre(
     stage: &mut dyn Manipulator,
-    context: &mut dyn super::context::ContextCameras,
+    context: &mut dyn crate::devices::context_cameras::ContextCameras,
     stereoscope: &mut dyn Camera,
     settings: &StageAlignmentSettings,
     cancel: &Cancel,
     on_frame: &mut dyn FnMut(
-        &super::context::ContextFrame,
+        &crate::devices::context_cameras::ContextFrame,
         &crate::vision::pose::pipeline::FrameReport,
     ),
     on_stereo: &mut dyn FnMut(&Mat, Option<&HolderEdge>),

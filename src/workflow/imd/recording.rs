@@ -2,7 +2,7 @@
 //! 6): one folder per camera name, each frame a PNG named by its capture time in whole ms
 //! (`hd/000120.png`), the pose rig file beside them as `rig.toml`.
 
-use super::context::{ContextCameras, ContextFrame};
+use crate::devices::context_cameras::{ContextCameras, ContextFrame};
 use crate::devices::DeviceError;
 use crate::tasks::Cancel;
 use crate::vision::pose::PoseRig;

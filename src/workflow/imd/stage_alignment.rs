@@ -6,7 +6,7 @@
 //! mounting angle), and every move after that is closed-loop on the estimate. If the stage
 //! markers are lost for longer than the timeout, the stage is halted at once and the task stops.
 
-use super::context::{ContextCameras, ContextFrame};
+use crate::devices::context_cameras::{ContextCameras, ContextFrame};
 use crate::devices::{DeviceError, Manipulator, MoveSpeed};
 use crate::tasks::Cancel;
 use crate::vision::VisionError;

@@ -3,7 +3,7 @@
 //! cameras record; every frame runs the pose pipeline, and the PnP baseline and the KF + BA
 //! estimate are compared against the true stage origin (Fig. 6).
 
-use super::context::ContextCameras;
+use crate::devices::context_cameras::ContextCameras;
 use crate::devices::{DeviceError, Manipulator, MoveSpeed};
 use crate::tasks::Cancel;
 use crate::vision::VisionError;

@@ -207,12 +207,12 @@ impl<T: Transport> Bbd103<T> {
     /// Everything that has already arrived, read without waiting (status updates and the ends
     /// of a pending move are noted; nothing else is waited for).
     pub(super) fn read_arrived(&mut self, command: &'static str) -> Result<(), DeviceError> {
-        while self
-            .read_messages(command, Duration::ZERO, &mut |_| false)?
-            .0
-            > 0
-        {}
-        Ok(())
+        loop {
+            let (n, _) = self.read_messages(command, Duration::ZERO, &mut |_| false)?;
+            if n == 0 {
+                return Ok(());
+            }
+        }
     }
 
     /// Send the keep-alive if due, then one read of at most `wait`: each whole message updates

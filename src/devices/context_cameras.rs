@@ -1,4 +1,5 @@
-//! The three context cameras as one time-ordered stream of frames, each camera at its own rate
+//! The context-camera role of an IMD rig (seed 000 Fig. 1): the three context cameras as one
+//! time-ordered stream of frames, each camera at its own rate
 //! (seed 000 III-A: the HD camera at ~10 Hz, the USB cameras at ~30 Hz), on the rig clock.
 
 use crate::devices::DeviceError;
