@@ -332,6 +332,10 @@ impl MicroinjectApp {
 
     fn regions_ui(&mut self, ui: &mut egui::Ui, commands: &mut Vec<Command>) {
         let logged_in = self.session.is_some();
+        let may_save = self
+            .session
+            .as_ref()
+            .is_some_and(|s| crate::auth::may(s.role, crate::auth::Permission::EditDefaults));
         let state = ButtonState {
             logged_in,
             video_on: self.rig.as_ref().is_some_and(|r| r.grabber.video_on()),
@@ -397,7 +401,7 @@ impl MicroinjectApp {
                         .show(ui, |ui| params.ui(ui, logged_in, commands));
                     egui::CollapsingHeader::new("Recognition parameters")
                         .default_open(false)
-                        .show(ui, |ui| vision_params.ui(ui, logged_in, commands));
+                        .show(ui, |ui| vision_params.ui(ui, logged_in, may_save, commands));
                     egui::CollapsingHeader::new("Data display")
                         .default_open(true)
                         .show(ui, |ui| data.ui(ui, snapshot));

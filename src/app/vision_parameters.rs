@@ -20,13 +20,18 @@ pub struct VisionParameters {
 
 impl VisionParameters {
     /// Draw the editor; changes push [`Command::VisionParamsChanged`], Save pushes
-    /// [`Command::SaveVisionParams`].
-    pub fn ui(&mut self, ui: &mut Ui, logged_in: bool, commands: &mut Vec<Command>) {
+    /// [`Command::SaveVisionParams`]. Saving the default file needs `may_save` (an admin).
+    pub fn ui(&mut self, ui: &mut Ui, logged_in: bool, may_save: bool, commands: &mut Vec<Command>) {
         let before = self.params.clone();
         ui.add_enabled_ui(logged_in, |ui| {
             egui::Grid::new("vision_parameters").num_columns(2).show(ui, |ui| params_ui(ui, &mut self.params));
             ui.horizontal(|ui| {
-                if ui.button("Save").on_hover_text(format!("Write to {}", self.path.display())).clicked() {
+                if ui
+                    .add_enabled(may_save, egui::Button::new("Save"))
+                    .on_hover_text(format!("Write to {}", self.path.display()))
+                    .on_disabled_hover_text("Only an admin may change the default recognition parameters; changes apply to this session.")
+                    .clicked()
+                {
                     commands.push(Command::SaveVisionParams);
                 }
                 if ui.button("Paper's method").on_hover_text("Only the seed's steps: Kapur, filter, 9×9 × 11 dilation, largest region, largest circle").clicked() {

@@ -50,6 +50,7 @@ pub fn execute(
     env: &mut RunEnv,
     ctx: &TaskContext<RigEvent>,
 ) -> Result<(), TaskError> {
+    rig.watch(ctx.cancel());
     let result = run(task, rig, env, ctx);
     if let Err(e) = &result
         && let Err(after) = rig.stop_and_retract(&e.to_string())

@@ -69,6 +69,9 @@ pub struct RigDevices {
     /// Start and target of the needle move in flight: its z is known without asking the
     /// manipulator, which cannot answer mid-move (the MPC-200 answers only when done).
     needle_move_um: Option<([f64; 3], [f64; 3])>,
+    /// The Stop token of the work in progress, for the waits a caller does not see (a
+    /// position asked while the needle is still moving).
+    cancel: Cancel,
 }
 
 impl RigDevices {
@@ -88,7 +91,13 @@ impl RigDevices {
             telemetry: Telemetry::new(),
             stage_moving: false,
             needle_move_um: None,
+            cancel: Cancel::never(),
         }
+    }
+
+    /// The Stop token of the task now running: the rig's own waits end on it too.
+    pub fn watch(&mut self, cancel: &Cancel) {
+        self.cancel = cancel.clone();
     }
 
     /// The same rig on `clock` (the simulated world's clock, so rig-time figures are virtual).
@@ -122,10 +131,12 @@ impl RigDevices {
     }
 
     /// Needle (manipulator) position in µm; waits for a needle move in flight to end first
-    /// (a manipulator cannot report its position mid-move).
+    /// (a manipulator cannot report its position mid-move), a wait Stop ends
+    /// ([`Self::watch`]).
     pub fn needle_um(&mut self) -> Result<[f64; 3], DeviceError> {
         if self.needle_move_um.is_some() {
-            self.wait_needle(&Cancel::never()).map_err(|e| match e {
+            let cancel = self.cancel.clone();
+            self.wait_needle(&cancel).map_err(|e| match e {
                 WorkflowError::Device(d) => d,
                 other => DeviceError::Failed {
                     device: self.manipulator.name().to_string(),
@@ -207,7 +218,8 @@ impl RigDevices {
         )?;
         let from_um = match self.needle_move_um {
             Some(_) => {
-                self.wait_needle(&Cancel::never())?;
+                let cancel = self.cancel.clone();
+                self.wait_needle(&cancel)?;
                 self.manipulator.position_um()?
             }
             None => self.manipulator.position_um()?,

@@ -117,6 +117,7 @@ pub fn run_batch(
         done: done.len(),
     });
     io.rig.set_points(params.points);
+    io.rig.watch(cancel);
     let t0 = io.rig.clock().now();
     let mut cycle = Cycle::new(job, params, io, cancel, order.len());
     let result = cycle.run_all(&todo);
