@@ -5,13 +5,13 @@
 //!
 //! | module | what |
 //! |---|---|
-//! | [`pty`] | the pseudo-terminal |
+//! | [`terminal`] | the pseudo-terminal |
 //! | [`mpc200`] | Sutter MPC-200 simulator |
 //! | [`bbd103`] | Thorlabs BBD103 simulator |
 
 pub mod bbd103;
 pub mod mpc200;
-pub mod pty;
+pub mod terminal;
 
 use crate::sim::devices::{SimRigConfig, SimWorld};
 use crate::devices::{Clock, RealClock};
@@ -69,7 +69,7 @@ impl SimDevice {
         controller: Box<dyn Controller>,
         world: Arc<SimWorld>,
     ) -> std::io::Result<SimDevice> {
-        let pty = pty::Pty::open()?;
+        let pty = terminal::Pty::open()?;
         let path = pty.path().clone();
         let shared = Arc::new(Shared {
             faults: Mutex::new(VecDeque::new()),
@@ -139,7 +139,7 @@ fn apply_reply_fault(shared: &Shared, reply: Vec<u8>) -> Vec<u8> {
     }
 }
 
-fn serve(mut pty: pty::Pty, mut ctrl: Box<dyn Controller>, world: Arc<SimWorld>, shared: &Shared) {
+fn serve(mut pty: terminal::Pty, mut ctrl: Box<dyn Controller>, world: Arc<SimWorld>, shared: &Shared) {
     let mut buf = [0u8; 512];
     let mut vanish_at: Option<Duration> = None;
     while !shared.stop.load(Ordering::SeqCst) {

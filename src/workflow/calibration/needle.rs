@@ -182,7 +182,7 @@ fn probe(
         move_needle(rig, at, cancel)?;
     }
     let det = cols[0][0] * cols[1][1] - cols[1][0] * cols[0][1];
-    if !(det.abs() > 1e-3) {
+    if det.is_nan() || det.abs() <= 1e-3 {
         return Err(not_found(format!(
             "the tip did not follow the needle's x and y moves (px per µm {cols:?})"
         )));
