@@ -3,10 +3,10 @@
 
 use crate::app::{AppOptions, MicroinjectApp};
 use crate::cli::{DEFAULT_LAYOUT, resolve_shipped};
+use crate::devices::Illumination;
 use crate::layout::MamLayout;
 use crate::runtime::RigStartOptions;
 use crate::runtime::grabber::mat_to_color_image;
-use crate::devices::Illumination;
 use crate::workflow::frames::FrameSource;
 use opencv::prelude::MatTraitConst;
 use std::path::Path;
@@ -133,7 +133,9 @@ fn bench_ui(frames: usize) -> anyhow::Result<()> {
         crate::workflow::InjectionPoints::holding([0.0; 3]),
     )?;
     let here = opened.rig.needle_um()?;
-    opened.rig.set_points(crate::workflow::InjectionPoints::holding(here));
+    opened
+        .rig
+        .set_points(crate::workflow::InjectionPoints::holding(here));
     let origin = opened.rig.stage_um()?;
     let wells: Vec<[f64; 2]> = layout.wells().map(|well| well.center_um).collect();
     let mut render = Vec::with_capacity(frames);
@@ -141,11 +143,14 @@ fn bench_ui(frames: usize) -> anyhow::Result<()> {
     let (mut w, mut h) = (0, 0);
     for i in 0..frames {
         let [x, y] = wells[i % wells.len()];
-        opened
-            .rig
-            .move_stage_to([origin[0] + x, origin[1] + y], &crate::tasks::Cancel::never())?;
+        opened.rig.move_stage_to(
+            [origin[0] + x, origin[1] + y],
+            &crate::tasks::Cancel::never(),
+        )?;
         let t = Instant::now();
-        let frame = opened.frames.frame_after(opened.rig.clock().now(), &crate::tasks::Cancel::never())?;
+        let frame = opened
+            .frames
+            .frame_after(opened.rig.clock().now(), &crate::tasks::Cancel::never())?;
         render.push(t.elapsed());
         (w, h) = (frame.image.cols(), frame.image.rows());
         let t = Instant::now();

@@ -2,8 +2,8 @@
 
 use crate::app::{AppOptions, MicroinjectApp};
 use crate::auth::{UserCommand, default_users_path, run_user_command};
-use crate::runtime::RigStartOptions;
 use crate::devices::Illumination;
+use crate::runtime::RigStartOptions;
 use clap::{Parser, Subcommand, ValueEnum};
 use std::path::{Path, PathBuf};
 

@@ -1,7 +1,7 @@
 //! What a region asks for while drawing; executed by the main window at the end of the frame.
 
-use crate::devices::InjectorSettings;
 use crate::devices::Illumination;
+use crate::devices::InjectorSettings;
 use crate::workflow::Task;
 use std::path::PathBuf;
 

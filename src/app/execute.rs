@@ -162,7 +162,9 @@ impl MicroinjectApp {
                     j.set_success(run, well, success, &by)?;
                     let attempts = j.attempts(run)?;
                     let n_sur = j.run(run)?.n_sur;
-                    Ok(crate::workflow::metrics::run_metrics(&attempts, group, n_sur))
+                    Ok(crate::workflow::metrics::run_metrics(
+                        &attempts, group, n_sur,
+                    ))
                 })
                 .map_err(|e| e.to_string());
             let word = if success { "injected" } else { "failed" };

@@ -191,7 +191,11 @@ fn motion_ui(ui: &mut Ui, s: &ButtonState, commands: &mut Vec<Command>) {
     if ui
         .add_enabled(motion_ok && s.taught_b, Button::new("Go to injection B"))
         .on_hover_text("Needle from standby A to injection point B along the 45° diagonal.")
-        .on_disabled_hover_text(if motion_ok { "Teach B first." } else { LOGIN_FIRST })
+        .on_disabled_hover_text(if motion_ok {
+            "Teach B first."
+        } else {
+            LOGIN_FIRST
+        })
         .clicked()
     {
         commands.push(Command::Submit(Task::Manual(ManualTask::GoToInjection {

@@ -15,8 +15,8 @@ use super::running_status::{RigState, RunningStatus};
 use super::users_window::UsersWindow;
 use super::vision_parameters::VisionParameters;
 use crate::auth::{Session, UserStore};
-use crate::runtime::vision::VisionWorker;
 use crate::devices::InjectorSettings;
+use crate::runtime::vision::VisionWorker;
 use crate::runtime::{RigHandle, RigStartOptions};
 use crate::tasks::LogLevel;
 use crate::vision::zebrafish::YolkParams;
@@ -222,7 +222,10 @@ impl MicroinjectApp {
         for r in &rig.stored.interrupted {
             status.push(
                 LogLevel::Warn,
-                format!("Run {} was interrupted: Resume run {} continues it", r.id, r.id),
+                format!(
+                    "Run {} was interrupted: Resume run {} continues it",
+                    r.id, r.id
+                ),
             );
         }
         self.run_panel.interrupted = rig.stored.interrupted.iter().map(|r| r.id).collect();
@@ -325,7 +328,10 @@ impl MicroinjectApp {
             self.execute(command, &ctx);
         }
         self.record_frame_time(started);
-        if matches!(self.status.state, RigState::Running(_) | RigState::Connecting) {
+        if matches!(
+            self.status.state,
+            RigState::Running(_) | RigState::Connecting
+        ) {
             ctx.request_repaint_after(std::time::Duration::from_millis(50));
         }
     }

@@ -1,8 +1,8 @@
 //! Region 2 of seed 001 Fig. 3a: parameter settings. Editing needs a logged-in user.
 
 use super::command::Command;
-use crate::devices::InjectorSettings;
 use crate::devices::Illumination;
+use crate::devices::InjectorSettings;
 use crate::workflow::InjectionPoints;
 use egui::{DragValue, Ui};
 

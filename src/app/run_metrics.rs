@@ -46,13 +46,7 @@ impl RunPanel {
     }
 
     /// The operator's inspection of `well` in `run` was recorded; `metrics` follow from it.
-    pub fn inspected(
-        &mut self,
-        run: RunId,
-        well: (u32, u32),
-        success: bool,
-        metrics: RunMetrics,
-    ) {
+    pub fn inspected(&mut self, run: RunId, well: (u32, u32), success: bool, metrics: RunMetrics) {
         if self.run != Some(run) {
             return;
         }
@@ -65,33 +59,41 @@ impl RunPanel {
 
     /// The inspection list: each injected groove with its judgement and the operator's
     /// Injected / Failed buttons (seed 001: success is confirmed by inspection).
-    fn inspection_ui(&mut self, ui: &mut Ui, run: RunId, logged_in: bool, commands: &mut Vec<Command>) {
+    fn inspection_ui(
+        &mut self,
+        ui: &mut Ui,
+        run: RunId,
+        logged_in: bool,
+        commands: &mut Vec<Command>,
+    ) {
         egui::CollapsingHeader::new(format!("Inspection ({} injected)", self.samples.len()))
             .id_salt("inspection")
             .show(ui, |ui| {
-                egui::ScrollArea::vertical().max_height(160.0).show(ui, |ui| {
-                    for s in &self.samples {
-                        ui.horizontal(|ui| {
-                            let verdict = match s.success {
-                                Some(true) => "injected",
-                                Some(false) => "failed",
-                                None => "not judged",
-                            };
-                            ui.monospace(format!(
-                                "M = {:>2}, N = {:>2}: {verdict} ({})",
-                                s.well.0, s.well.1, s.by
-                            ));
-                            ui.add_enabled_ui(logged_in, |ui| {
-                                if ui.small_button("Injected").clicked() {
-                                    commands.push(Command::ConfirmSuccess(run, s.well, true));
-                                }
-                                if ui.small_button("Failed").clicked() {
-                                    commands.push(Command::ConfirmSuccess(run, s.well, false));
-                                }
+                egui::ScrollArea::vertical()
+                    .max_height(160.0)
+                    .show(ui, |ui| {
+                        for s in &self.samples {
+                            ui.horizontal(|ui| {
+                                let verdict = match s.success {
+                                    Some(true) => "injected",
+                                    Some(false) => "failed",
+                                    None => "not judged",
+                                };
+                                ui.monospace(format!(
+                                    "M = {:>2}, N = {:>2}: {verdict} ({})",
+                                    s.well.0, s.well.1, s.by
+                                ));
+                                ui.add_enabled_ui(logged_in, |ui| {
+                                    if ui.small_button("Injected").clicked() {
+                                        commands.push(Command::ConfirmSuccess(run, s.well, true));
+                                    }
+                                    if ui.small_button("Failed").clicked() {
+                                        commands.push(Command::ConfirmSuccess(run, s.well, false));
+                                    }
+                                });
                             });
-                        });
-                    }
-                });
+                        }
+                    });
             });
     }
 

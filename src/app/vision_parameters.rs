@@ -21,7 +21,13 @@ pub struct VisionParameters {
 impl VisionParameters {
     /// Draw the editor; changes push [`Command::VisionParamsChanged`], Save pushes
     /// [`Command::SaveVisionParams`]. Saving the default file needs `may_save` (an admin).
-    pub fn ui(&mut self, ui: &mut Ui, logged_in: bool, may_save: bool, commands: &mut Vec<Command>) {
+    pub fn ui(
+        &mut self,
+        ui: &mut Ui,
+        logged_in: bool,
+        may_save: bool,
+        commands: &mut Vec<Command>,
+    ) {
         let before = self.params.clone();
         ui.add_enabled_ui(logged_in, |ui| {
             egui::Grid::new("vision_parameters").num_columns(2).show(ui, |ui| params_ui(ui, &mut self.params));

@@ -10,12 +10,12 @@ use crate::runtime::headless::{
 };
 use crate::store::{Journal, TaughtBy};
 use crate::tasks::Cancel;
+use crate::workflow::DEFAULT_OBJECTIVE;
 use crate::workflow::InjectionPoints;
 use crate::workflow::batch::bound::kinematic_lower_bound;
 use crate::workflow::batch::{AutoJudge, BatchIo, BatchParams, RunLabels, run_batch, start_run};
 use crate::workflow::calibration::{CalibrationOptions, calibrate};
 use crate::workflow::rig::WorkflowError;
-use crate::workflow::DEFAULT_OBJECTIVE;
 use std::path::Path;
 use std::time::Instant;
 
@@ -24,7 +24,8 @@ pub fn run(rig_file: &Path, layout_path: &Path, seed: u64) -> anyhow::Result<()>
     let layout = MamLayout::load(layout_path)?;
     let dir = super::tempfile_dir()?;
     let mut journal = Journal::open(&dir.join("bench.db"))?;
-    let mut opened = open_headless_rig(rig_file, &layout, seed, InjectionPoints::holding([0.0; 3]))?;
+    let mut opened =
+        open_headless_rig(rig_file, &layout, seed, InjectionPoints::holding([0.0; 3]))?;
     let here = opened.rig.needle_um().map_err(WorkflowError::from)?;
     opened.rig.set_points(InjectionPoints::holding(here));
     let cancel = Cancel::never();
@@ -40,7 +41,13 @@ pub fn run(rig_file: &Path, layout_path: &Path, seed: u64) -> anyhow::Result<()>
     let t1 = clock.now();
     let scale = calibration.stage_from_pixel;
     let b = teach_b_between_grooves(&mut opened, &layout, &scale, &cancel)?;
-    journal.save_injection_point(&opened.label, DEFAULT_OBJECTIVE, "bench", TaughtBy::Vision, b)?;
+    journal.save_injection_point(
+        &opened.label,
+        DEFAULT_OBJECTIVE,
+        "bench",
+        TaughtBy::Vision,
+        b,
+    )?;
     let t2 = clock.now();
     let (scale, points) = stored_setup(&journal, &opened.label, DEFAULT_OBJECTIVE)?;
     let params = BatchParams::new(points, scale, yolk_params_at(&scale), dir.join("images"));
@@ -50,7 +57,13 @@ pub fn run(rig_file: &Path, layout_path: &Path, seed: u64) -> anyhow::Result<()>
         seed,
         operator: "bench",
     };
-    let job = start_run(&mut journal, layout.clone(), &labels, &mut opened.rig, &params)?;
+    let job = start_run(
+        &mut journal,
+        layout.clone(),
+        &labels,
+        &mut opened.rig,
+        &params,
+    )?;
     let wall = Instant::now();
     let io = BatchIo {
         rig: &mut opened.rig,

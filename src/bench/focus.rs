@@ -2,12 +2,12 @@
 //! scan-and-parabola search, run on the simulated stereoscope from many random starts, with the
 //! images each took and its error against the true focus.
 
-use crate::workflow::imd::autofocus::FocusMethod;
 use crate::sim::imd::stereoscope::{SampleHolder, StereoscopeModel, render_stereoscope};
 use crate::vision::VisionError;
 use crate::vision::focus::{
     FocusSearch, ScanParabola, SearchError, focus_score, scan_parabola_search, ternary_search,
 };
+use crate::workflow::imd::autofocus::FocusMethod;
 use rand::{Rng, RngCore, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::fmt;

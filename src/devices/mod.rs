@@ -92,8 +92,11 @@ pub trait Manipulator: Send {
     /// Start a move and return at once (the needle retracts to standby A while the stage
     /// carries the next groove into view, seed 001 Fig. 6). Soft limits are checked before
     /// anything moves.
-    fn start_move_to_um(&mut self, target_um: [f64; 3], speed: MoveSpeed)
-    -> Result<(), DeviceError>;
+    fn start_move_to_um(
+        &mut self,
+        target_um: [f64; 3],
+        speed: MoveSpeed,
+    ) -> Result<(), DeviceError>;
     /// Wait until the move begun by [`Manipulator::start_move_to_um`] has ended; on `cancel`,
     /// halt at once and return `Cancelled`. Returns at once when no move is in progress.
     fn wait_for_move(&mut self, cancel: &Cancel) -> Result<(), DeviceError>;

@@ -5,9 +5,9 @@
 //! The raw TOML shapes and their checks live in [`super::raw`]; the builder in
 //! [`super::open_rig`].
 
-use crate::devices::drivers::nanoject::SerialLine;
 use crate::devices::InjectorSettings;
 use crate::devices::cameras::opencv::OpenCvSettings;
+use crate::devices::drivers::nanoject::SerialLine;
 use crate::devices::{AxisLimits, DeviceError};
 use std::path::{Path, PathBuf};
 

@@ -10,8 +10,8 @@ use crate::devices::{
     AxisKinematics, AxisLimits, DeviceError, Manipulator, MoveSpeed, Telemetry, XyStage,
 };
 use crate::rig::file::RigAxis;
-use crate::tasks::StopAware;
 use crate::tasks::Cancel;
+use crate::tasks::StopAware;
 
 /// A device role `D` (`dyn XyStage` or `dyn Manipulator`) seen through the rig's `N` axes.
 pub struct Mapped<D: ?Sized, const N: usize> {

@@ -13,8 +13,8 @@ use crate::store::{Journal, JournalError, RunId, TaughtBy};
 use crate::tasks::Cancel;
 use crate::vision::zebrafish::YolkParams;
 use crate::workflow::batch::{
-    AutoJudge, BatchError, BatchEvent, BatchIo, BatchParams, BatchSummary, RunLabels,
-    resume_run, run_batch, start_run,
+    AutoJudge, BatchError, BatchEvent, BatchIo, BatchParams, BatchSummary, RunLabels, resume_run,
+    run_batch, start_run,
 };
 use crate::workflow::calibration::{
     CalibrationError, CalibrationOptions, StageFromPixel, calibrate, find_injection_point,
@@ -202,7 +202,10 @@ pub fn calibrate_headless(
     let layout = MamLayout::load(&o.layout)?;
     let start = InjectionPoints::from_injection_point([0.0; 3]);
     let mut opened = open_headless_rig(&o.rig_file, &layout, o.seed, start)?;
-    let here = opened.rig.needle_um().map_err(crate::workflow::rig::WorkflowError::from)
+    let here = opened
+        .rig
+        .needle_um()
+        .map_err(crate::workflow::rig::WorkflowError::from)
         .map_err(CalibrationError::from)?;
     opened.rig.set_points(InjectionPoints::holding(here));
     let cancel = Cancel::never();
@@ -229,17 +232,31 @@ pub fn teach_b_between_grooves(
     scale: &StageFromPixel,
     cancel: &Cancel,
 ) -> Result<[f64; 3], HeadlessError> {
-    let groove = opened.rig.stage_um().map_err(crate::workflow::rig::WorkflowError::from)
+    let groove = opened
+        .rig
+        .stage_um()
+        .map_err(crate::workflow::rig::WorkflowError::from)
         .map_err(CalibrationError::from)?;
     let clear = [
         groove[0] + layout.pitch_x_um / 2.0,
         groove[1] + layout.pitch_y_um / 2.0,
     ];
-    opened.rig.move_stage_to(clear, cancel).map_err(CalibrationError::from)?;
+    opened
+        .rig
+        .move_stage_to(clear, cancel)
+        .map_err(CalibrationError::from)?;
     let b = find_injection_point(&mut opened.rig, &mut opened.frames, scale, cancel)?;
-    opened.rig.set_points(InjectionPoints::from_injection_point(b));
-    opened.rig.retract_to_standby(cancel).map_err(CalibrationError::from)?;
-    opened.rig.move_stage_to(groove, cancel).map_err(CalibrationError::from)?;
+    opened
+        .rig
+        .set_points(InjectionPoints::from_injection_point(b));
+    opened
+        .rig
+        .retract_to_standby(cancel)
+        .map_err(CalibrationError::from)?;
+    opened
+        .rig
+        .move_stage_to(groove, cancel)
+        .map_err(CalibrationError::from)?;
     Ok(b)
 }
 

@@ -4,12 +4,12 @@
 //! camera grabber; and a poller that reads the devices' positions for the data display when
 //! no task holds them. The UI holds a [`RigHandle`] and never a device.
 
+use crate::devices::Illumination;
 use crate::devices::{DeviceReports, InjectorSettings, Microscope, Telemetry};
 use crate::layout::{LayoutError, MamLayout};
 use crate::rig::file::{RigError, RigFile};
 use crate::rig::{RigNames, RigOptions, RigRoles, open_rig};
 use crate::runtime::grabber::GrabberFrames;
-use crate::devices::Illumination;
 use crate::sim::plugin::SimSetup;
 use crate::store::{Journal, JournalError, RunInfo, TaughtPoint};
 use crate::tasks::{Event, TaskBoard};

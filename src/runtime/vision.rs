@@ -188,7 +188,10 @@ mod tests {
             });
         }
         let mut seen = Vec::new();
-        while let Ok(e) = worker.events.recv_timeout(std::time::Duration::from_secs(20)) {
+        while let Ok(e) = worker
+            .events
+            .recv_timeout(std::time::Duration::from_secs(20))
+        {
             let g = match e {
                 VisionEvent::Done(r) => r.generation,
                 VisionEvent::Failed { generation, .. } => generation,
@@ -198,7 +201,11 @@ mod tests {
                 break;
             }
         }
-        assert_eq!(seen.last(), Some(&20), "the newest request is always served");
+        assert_eq!(
+            seen.last(),
+            Some(&20),
+            "the newest request is always served"
+        );
         assert!(seen.len() < 20, "waiting requests were coalesced: {seen:?}");
         assert_eq!(Arc::strong_count(&frame), 1, "the worker kept no frame");
     }

@@ -65,11 +65,7 @@ impl Referee {
             }
             None => (false, f64::INFINITY),
         };
-        Verdict {
-            well,
-            hit,
-            miss_um,
-        }
+        Verdict { well, hit, miss_um }
     }
 
     /// Every injection delivered so far, scored.

@@ -173,10 +173,13 @@ impl Journal {
 
     /// Bring a journal written by an older version up to the current `attempts` columns.
     fn add_missing_columns(&self) -> Result<(), JournalError> {
-        let names = self.conn.prepare("PRAGMA table_info(attempts)").and_then(|mut s| {
-            s.query_map([], |r| r.get::<_, String>(1))?
-                .collect::<Result<Vec<_>, _>>()
-        });
+        let names = self
+            .conn
+            .prepare("PRAGMA table_info(attempts)")
+            .and_then(|mut s| {
+                s.query_map([], |r| r.get::<_, String>(1))?
+                    .collect::<Result<Vec<_>, _>>()
+            });
         let names = self.check("read the attempts columns", names)?;
         for (column, kind) in ADDED_ATTEMPT_COLUMNS {
             if !names.iter().any(|n| n == column) {

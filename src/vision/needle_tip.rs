@@ -93,8 +93,9 @@ fn largest_region_tip(mask: &Mat) -> Result<Option<NeedleSighting>, VisionError>
     let mut labels = Mat::default();
     let mut stats = Mat::default();
     let mut centroids = Mat::default();
-    let n = imgproc::connected_components_with_stats_def(mask, &mut labels, &mut stats, &mut centroids)
-        .op("needle: regions")?;
+    let n =
+        imgproc::connected_components_with_stats_def(mask, &mut labels, &mut stats, &mut centroids)
+            .op("needle: regions")?;
     let mut largest = (0, 0);
     for i in 1..n {
         let area = *stats
@@ -142,7 +143,10 @@ fn largest_region_tip(mask: &Mat) -> Result<Option<NeedleSighting>, VisionError>
         far.iter().map(|p| p[0]).sum::<f64>() / k,
         far.iter().map(|p| p[1]).sum::<f64>() / k,
     ];
-    Ok(Some(NeedleSighting { tip_px, area_px: area }))
+    Ok(Some(NeedleSighting {
+        tip_px,
+        area_px: area,
+    }))
 }
 
 /// How much the agarose just ahead of the tip changed between `before` and `after`: the mean

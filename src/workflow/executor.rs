@@ -102,7 +102,9 @@ fn run(
         Task::AutoMicroinjection(request) => run_auto(request, rig, env, ctx),
         Task::VisualCalibration { operator } => calibrate_visually(operator, rig, env, ctx),
         Task::TeachInjectionPoint { operator } => {
-            let b = rig.needle_um().map_err(crate::workflow::rig::WorkflowError::from)?;
+            let b = rig
+                .needle_um()
+                .map_err(crate::workflow::rig::WorkflowError::from)?;
             store_b(env, operator, TaughtBy::Hand, b)?;
             let points = InjectionPoints::from_injection_point(b);
             rig.set_points(points);

@@ -13,7 +13,7 @@ pub mod rig;
 pub mod safety;
 pub mod task;
 
-pub use points::InjectionPoints;
 pub use executor::{DEFAULT_OBJECTIVE, RunEnv, execute};
+pub use points::InjectionPoints;
 pub use rig::{RigDevices, RigEvent};
 pub use task::{ManualTask, Task};

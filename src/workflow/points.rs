@@ -41,7 +41,11 @@ impl InjectionPoints {
     /// runs along the straight diagonal itself.
     pub fn is_equal_axis_diagonal(&self) -> bool {
         let (a, b) = (self.standby_point_um, self.injection_point_um);
-        let (dx, dy, dz) = ((b[0] - a[0]).abs(), (b[1] - a[1]).abs(), (b[2] - a[2]).abs());
+        let (dx, dy, dz) = (
+            (b[0] - a[0]).abs(),
+            (b[1] - a[1]).abs(),
+            (b[2] - a[2]).abs(),
+        );
         (dx - dz).abs() <= 1.0 && dy <= 1.0 && dx > 0.0
     }
 

@@ -149,7 +149,12 @@ impl RigDevices {
     }
 
     /// The stage's and the manipulator's top speeds and accelerations.
-    pub fn kinematics(&self) -> (crate::devices::AxisKinematics, crate::devices::AxisKinematics) {
+    pub fn kinematics(
+        &self,
+    ) -> (
+        crate::devices::AxisKinematics,
+        crate::devices::AxisKinematics,
+    ) {
         (self.stage.kinematics(), self.manipulator.kinematics())
     }
 

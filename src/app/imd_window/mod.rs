@@ -237,9 +237,11 @@ impl ImdWindow {
         self.push_log(LogLevel::Info, "IMD rig connecting…".into());
         std::thread::spawn(move || {
             let repaint = wake.clone();
-            let started =
-                ImdRigHandle::start_simulated(seed, Some(Arc::new(move || repaint.request_repaint())))
-                    .map_err(|e| e.to_string());
+            let started = ImdRigHandle::start_simulated(
+                seed,
+                Some(Arc::new(move || repaint.request_repaint())),
+            )
+            .map_err(|e| e.to_string());
             let _ = tx.send(started);
             wake.request_repaint();
         });

@@ -4,6 +4,7 @@
 //! at most a few per second per camera), the fused stage estimate, stereoscope frames and each
 //! focus sample S(z).
 
+use crate::devices::context_cameras::{ContextCameras, ContextFrame};
 use crate::devices::{Camera, DeviceError};
 use crate::sim::imd::ImdScene;
 use crate::sim::imd::experiment::simulated_trajectory;
@@ -13,7 +14,6 @@ use crate::vision::holder_edge::HolderEdge;
 use crate::vision::pose::PoseRig;
 use crate::vision::pose::pipeline::{FrameReport, PoseEstimate, PosePipeline};
 use crate::workflow::imd::autofocus::{AutofocusOutcome, AutofocusSettings, autofocus};
-use crate::devices::context_cameras::{ContextCameras, ContextFrame};
 use crate::workflow::imd::fine_alignment::{
     FineAlignmentError, FineAlignmentOutcome, StageAlignmentError, StageAlignmentSettings,
     align_and_centre,

@@ -3,12 +3,12 @@
 //! axes projected with the bundle-adjusted camera pose; seed 000 III-A).
 
 use super::ImdEvent;
+use crate::devices::context_cameras::ContextFrame;
 use crate::runtime::grabber::mat_to_color_image;
 use crate::tasks::TaskContext;
 use crate::vision::pose::geometry::{CameraPose, project};
 use crate::vision::pose::pipeline::FrameReport;
 use crate::vision::pose::{MarkerObservation, PoseRig};
-use crate::devices::context_cameras::ContextFrame;
 use nalgebra::{Point2, Point3, Vector3};
 use opencv::core::{Mat, Size};
 use opencv::imgproc;

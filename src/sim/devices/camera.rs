@@ -2,8 +2,8 @@
 //! would show of the MAM dish (Fig. 1, Fig. 7) at the rig's current stage position, focus and
 //! needle position.
 
-use crate::sim::devices::world::SimWorld;
 use crate::devices::{Camera, DeviceError, Frame};
+use crate::sim::devices::world::SimWorld;
 use crate::sim::{CameraModel, GroundTruth, Illumination, Scene, View, render};
 use std::sync::{Arc, Mutex};
 

@@ -1,16 +1,16 @@
 //! Simulated Sutter MPC-385 XYZ manipulator on an MPC-200 controller (seed 001 Table 1,
 //! items 7–8; PROTOCOLS.md "Sutter MPC-200").
 
-use crate::devices::kinematics::Segment;
 use super::mover::{AxesHost, MoveModel, SimMover};
 use super::world::{SimWorld, positive};
 use crate::devices::clock::Clock;
-use crate::devices::{AxisKinematics, AxisLimits, DeviceError, MoveSpeed};
 use crate::devices::drivers::sutter_mpc200::kinematics::{
     STRAIGHT_LINE_MAX_V, quantize_um, straight_line_speed_um_s,
 };
-use std::time::Duration;
+use crate::devices::kinematics::Segment;
+use crate::devices::{AxisKinematics, AxisLimits, DeviceError, MoveSpeed};
 use std::sync::Arc;
+use std::time::Duration;
 
 const NAME: &str = "MPC-385 (simulated)";
 
@@ -120,8 +120,8 @@ mod tests {
     use super::*;
     use crate::devices::Manipulator;
     use crate::sim::devices::world::testing::StopAt;
-    use crate::tasks::Cancel;
     use crate::sim::devices::{SimRig, SimRigConfig};
+    use crate::tasks::Cancel;
     use crate::tasks::StopSignal;
     use std::time::Duration;
 

@@ -76,7 +76,10 @@ mod tests {
         };
         log.record(&p).unwrap();
         log.record(&p).unwrap();
-        let mut f = std::fs::OpenOptions::new().append(true).open(&path).unwrap();
+        let mut f = std::fs::OpenOptions::new()
+            .append(true)
+            .open(&path)
+            .unwrap();
         f.write_all(b"{\"stage_um\": [1.0").unwrap();
         assert_eq!(PulseLog::read(&path).unwrap(), vec![p, p]);
     }

@@ -2,8 +2,8 @@
 //! Each axis is its own BBD103 bay and runs its own trapezoidal profile at the configured
 //! maximum velocity and acceleration (MLS203 data sheet: 250 mm/s, 2000 mm/s²).
 
-use crate::devices::kinematics::Segment;
 use super::world::{SimWorld, positive};
+use crate::devices::kinematics::Segment;
 use crate::devices::limits::check_soft_limits;
 use crate::devices::{AxisKinematics, AxisLimits, DeviceError, XyStage};
 use crate::tasks::Cancel;

@@ -11,9 +11,9 @@
 //!   (seed 001 "Hardware system development": injection point B, tip on the axis touching agarose).
 //! - Focus is the microscope's focal plane relative to the agarose surface; 0 is in focus.
 
+use super::rig::SimRigConfig;
 use crate::devices::drivers::sutter_mpc200::kinematics::quantize_um;
 use crate::devices::kinematics::Segment;
-use super::rig::SimRigConfig;
 use crate::devices::{Clock, DeviceError};
 use crate::tasks::Cancel;
 use std::sync::{Arc, Mutex, MutexGuard};

@@ -5,9 +5,9 @@
 use super::context_view::ContextRenderer;
 use super::world::ImdWorld;
 use crate::devices::DeviceError;
+use crate::devices::context_cameras::{ContextCameras, ContextFrame, FrameSchedule};
 use crate::tasks::Cancel;
 use crate::vision::pose::PoseRig;
-use crate::devices::context_cameras::{ContextCameras, ContextFrame, FrameSchedule};
 use std::sync::Arc;
 use std::time::Duration;
 

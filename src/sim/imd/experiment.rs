@@ -6,8 +6,8 @@ use super::context_cameras::SimContextCameras;
 use super::{ImdScene, ImdStageConfig, ImdWorld, SimImdStage};
 use crate::devices::VirtualClock;
 use crate::devices::clock::Clock;
-use crate::tasks::Cancel;
 use crate::devices::context_cameras::ContextCameras;
+use crate::tasks::Cancel;
 use crate::workflow::imd::recording::Recording;
 use crate::workflow::imd::trajectory::{
     StageTruth, TrajectoryError, TrajectoryRecord, TrajectorySettings, run_trajectory,

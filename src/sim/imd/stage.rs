@@ -92,10 +92,10 @@ impl MoveModel for ImdStageModel {
 mod tests {
     use super::*;
     use crate::devices::Manipulator;
-    use crate::tasks::Cancel;
     use crate::devices::clock::VirtualClock;
     use crate::sim::imd::ImdScene;
     use crate::sim::imd::world::ImdStageConfig;
+    use crate::tasks::Cancel;
     use std::time::Duration;
 
     fn stage() -> (SimImdStage, Arc<ImdWorld>) {

@@ -13,8 +13,8 @@ pub mod bbd103;
 pub mod mpc200;
 pub mod terminal;
 
-use crate::sim::devices::{SimRigConfig, SimWorld};
 use crate::devices::{Clock, RealClock};
+use crate::sim::devices::{SimRigConfig, SimWorld};
 use std::collections::VecDeque;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -139,7 +139,12 @@ fn apply_reply_fault(shared: &Shared, reply: Vec<u8>) -> Vec<u8> {
     }
 }
 
-fn serve(mut pty: terminal::Pty, mut ctrl: Box<dyn Controller>, world: Arc<SimWorld>, shared: &Shared) {
+fn serve(
+    mut pty: terminal::Pty,
+    mut ctrl: Box<dyn Controller>,
+    world: Arc<SimWorld>,
+    shared: &Shared,
+) {
     let mut buf = [0u8; 512];
     let mut vanish_at: Option<Duration> = None;
     while !shared.stop.load(Ordering::SeqCst) {

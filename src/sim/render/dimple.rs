@@ -46,7 +46,8 @@ pub(super) fn draw(
         return Ok(());
     }
     let rect = Rect::new(x0, y0, x1 - x0, y1 - y0);
-    let mut shade = Mat::new_rows_cols_with_default(rect.height, rect.width, core::CV_8UC3, Scalar::all(0.0))?;
+    let mut shade =
+        Mat::new_rows_cols_with_default(rect.height, rect.width, core::CV_8UC3, Scalar::all(0.0))?;
     let a = amplitude(depth);
     for y in 0..rect.height {
         for x in 0..rect.width {

@@ -5,8 +5,8 @@ use opencv::imgproc;
 
 use super::detect::{detect_yolk, detect_yolk_fast};
 use super::params::YolkParams;
-use crate::sim::synth::{Kind, Scene, UM_PER_PX, render};
 use super::target::{NotFoundReason, Outcome};
+use crate::sim::synth::{Kind, Scene, UM_PER_PX, render};
 
 fn params() -> YolkParams {
     YolkParams {

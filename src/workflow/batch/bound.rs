@@ -95,7 +95,10 @@ mod tests {
         let b = kinematic_lower_bound(&layout, 2, stage, needle, points, 0.4);
         assert!((b.needle_s - 2.0 * 2.0 * 2000.0 / 4650.0).abs() < 1e-9);
         assert!((b.injection_s - 0.8).abs() < 1e-12);
-        assert_eq!(layout.pitch_x_um, layout.pitch_y_um, "fixture: a square grid");
+        assert_eq!(
+            layout.pitch_x_um, layout.pitch_y_um,
+            "fixture: a square grid"
+        );
         let one_pitch = 2.0 * (layout.pitch_x_um / 2_000_000.0).sqrt();
         let moves = serpentine(&layout).len() - 1;
         assert!((b.stage_s - moves as f64 * one_pitch).abs() < 1e-9, "{b:?}");

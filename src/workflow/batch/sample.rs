@@ -202,10 +202,7 @@ impl<'a, 'b> Cycle<'a, 'b> {
                     ..
                 } => Ok(Target {
                     c_px: center_px,
-                    centre_px: [
-                        f64::from(image.cols()) / 2.0,
-                        f64::from(image.rows()) / 2.0,
-                    ],
+                    centre_px: [f64::from(image.cols()) / 2.0, f64::from(image.rows()) / 2.0],
                     radius_px,
                     detection: format!("found r = {radius_px:.1} px, {real_ms:.1} ms"),
                     real_ms,

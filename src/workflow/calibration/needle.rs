@@ -19,8 +19,8 @@
 //! The stage does not move: the interlocks hold throughout (the needle goes down only while the
 //! stage is at rest).
 
-use super::error::CalibrationError;
 use super::StageFromPixel;
+use super::error::CalibrationError;
 use crate::devices::MoveSpeed;
 use crate::tasks::Cancel;
 use crate::vision::needle_tip::{contact_score, find_needle};
@@ -56,7 +56,11 @@ const CONTACT_SCORE: f64 = 3.0;
 /// The tip is on the crosshair within this many px.
 const CENTRED_PX: f64 = 1.5;
 
-fn frame(rig: &mut RigDevices, frames: &mut dyn FrameSource, cancel: &Cancel) -> Result<Mat, CalibrationError> {
+fn frame(
+    rig: &mut RigDevices,
+    frames: &mut dyn FrameSource,
+    cancel: &Cancel,
+) -> Result<Mat, CalibrationError> {
     let t = rig.clock().now();
     Ok(frames
         .frame_after(t, cancel)
@@ -80,7 +84,11 @@ fn tip(
     Ok(seen.map(|s| s.tip_px))
 }
 
-fn move_needle(rig: &mut RigDevices, to: [f64; 3], cancel: &Cancel) -> Result<(), CalibrationError> {
+fn move_needle(
+    rig: &mut RigDevices,
+    to: [f64; 3],
+    cancel: &Cancel,
+) -> Result<(), CalibrationError> {
     Ok(rig.move_needle_to(to, MoveSpeed::Fast, cancel)?)
 }
 
@@ -139,7 +147,16 @@ pub fn find_injection_point(
         .ok_or_else(|| not_found("the tip left the view after focusing".into()))?;
     let px_per_um = probe(rig, frames, &reference, at, t1, cancel)?;
     tracing::debug!(?px_per_um, "needle µm → image px");
-    centre_tip(rig, frames, &reference, &mut at, &mut tip_px, px_per_um, centre, cancel)?;
+    centre_tip(
+        rig,
+        frames,
+        &reference,
+        &mut at,
+        &mut tip_px,
+        px_per_um,
+        centre,
+        cancel,
+    )?;
     let ahead = direction(px_per_um);
     let mut before = frame(rig, frames, cancel)?;
     let floor = at[2] - 3.0 * RISE_AFTER_FOCUS_UM;

@@ -2,8 +2,8 @@
 //! 6): one folder per camera name, each frame a PNG named by its capture time in whole ms
 //! (`hd/000120.png`), the pose rig file beside them as `rig.toml`.
 
-use crate::devices::context_cameras::{ContextCameras, ContextFrame};
 use crate::devices::DeviceError;
+use crate::devices::context_cameras::{ContextCameras, ContextFrame};
 use crate::tasks::Cancel;
 use crate::vision::pose::PoseRig;
 use opencv::core::Vector;
