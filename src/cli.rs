@@ -263,13 +263,13 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Some(Command::Batch(args)) => run_batch_command(&args),
         Some(Command::Calibrate(args)) => {
             let session = args.log_in()?;
-            let (scale, points) =
+            let set_up =
                 crate::runtime::headless::calibrate_headless(&args.headless_rig(), &session.user)?;
-            let [[a, b], [c, d]] = scale.0;
-            let [x, y, z] = points.injection_point_um;
+            let [[a, b], [c, d]] = set_up.calibration.stage_from_pixel.0;
+            let [x, y, z] = set_up.injection_point_um;
             println!(
-                "stage from pixel [[{a:.4}, {b:.4}], [{c:.4}, {d:.4}]] µm/px; injection point B ({x:.1}, {y:.1}, {z:.1}) µm; stored by {}",
-                session.user
+                "stage from pixel [[{a:.4}, {b:.4}], [{c:.4}, {d:.4}]] µm/px (residual {:.3} px); injection point B ({x:.1}, {y:.1}, {z:.1}) µm; stored by {}",
+                set_up.calibration.residual_px, session.user
             );
             Ok(())
         }

@@ -5,17 +5,13 @@
 //! the run does the simulator's referee score each injection against the true yolks.
 
 use crate::layout::MamLayout;
-use crate::runtime::headless::{
-    open_headless_rig, stored_setup, teach_b_between_grooves, yolk_params_at,
-};
-use crate::store::{Journal, TaughtBy};
+use crate::runtime::headless::{open_headless_rig, set_up_by_vision, stored_setup, yolk_params_at};
+use crate::store::Journal;
 use crate::tasks::Cancel;
 use crate::workflow::DEFAULT_OBJECTIVE;
 use crate::workflow::InjectionPoints;
 use crate::workflow::batch::bound::kinematic_lower_bound;
 use crate::workflow::batch::{AutoJudge, BatchIo, BatchParams, RunLabels, run_batch, start_run};
-use crate::workflow::calibration::{CalibrationOptions, calibrate};
-use crate::workflow::rig::WorkflowError;
 use std::path::Path;
 use std::time::Instant;
 
@@ -24,31 +20,16 @@ pub fn run(rig_file: &Path, layout_path: &Path, seed: u64) -> anyhow::Result<()>
     let layout = MamLayout::load(layout_path)?;
     let dir = super::tempfile_dir()?;
     let mut journal = Journal::open(&dir.join("bench.db"))?;
-    let mut opened =
-        open_headless_rig(rig_file, &layout, seed, InjectionPoints::holding([0.0; 3]))?;
-    let here = opened.rig.needle_um().map_err(WorkflowError::from)?;
-    opened.rig.set_points(InjectionPoints::holding(here));
-    let cancel = Cancel::never();
-    let clock = std::sync::Arc::clone(opened.rig.clock());
-    let t0 = clock.now();
-    let calibration = calibrate(
-        &mut opened.rig,
-        &mut opened.frames,
-        &CalibrationOptions::default(),
-        &cancel,
-    )?;
-    calibration.store(&mut journal, DEFAULT_OBJECTIVE, "bench")?;
-    let t1 = clock.now();
-    let scale = calibration.stage_from_pixel;
-    let b = teach_b_between_grooves(&mut opened, &layout, &scale, &cancel)?;
-    journal.save_injection_point(
-        &opened.label,
+    let start = InjectionPoints::from_injection_point([0.0; 3]);
+    let mut opened = open_headless_rig(rig_file, &layout, seed, start)?;
+    let set_up = set_up_by_vision(
+        &mut opened,
+        &layout,
+        &mut journal,
         DEFAULT_OBJECTIVE,
         "bench",
-        TaughtBy::Vision,
-        b,
     )?;
-    let t2 = clock.now();
+    let cancel = Cancel::never();
     let (scale, points) = stored_setup(&journal, &opened.label, DEFAULT_OBJECTIVE)?;
     let params = BatchParams::new(points, scale, yolk_params_at(&scale), dir.join("images"));
     let labels = RunLabels {
@@ -85,14 +66,10 @@ pub fn run(rig_file: &Path, layout_path: &Path, seed: u64) -> anyhow::Result<()>
         total.n_total,
         rig_file.display()
     );
+    let b = set_up.injection_point_um;
     println!(
         "set-up: visual calibration {:.2} s ([[{a:.4}, {bb:.4}], [{c:.4}, {d:.4}]] µm/px, residual {:.3} px); B found in the image in {:.2} s at ({:.1}, {:.1}, {:.1}) µm",
-        (t1 - t0).as_secs_f64(),
-        calibration.residual_px,
-        (t2 - t1).as_secs_f64(),
-        b[0],
-        b[1],
-        b[2]
+        set_up.calibration_s, set_up.calibration.residual_px, set_up.teach_s, b[0], b[1], b[2]
     );
     for row in &summary.metrics.rows {
         println!(

@@ -191,17 +191,30 @@ pub fn stored_setup(
     ))
 }
 
-/// `microinject calibrate`: visual calibration of the pixel scale, then injection point B
-/// found in the image (the needle tip brought onto the crosshair and down to the agarose),
-/// both stored in the journal for the rig and objective. Returns both.
-pub fn calibrate_headless(
-    o: &HeadlessRig,
+/// What setting a rig up found, and how long each step took in rig time.
+#[derive(Clone, Debug)]
+pub struct SetUp {
+    /// The visual calibration.
+    pub calibration: crate::workflow::calibration::Calibration,
+    /// Injection point B, manipulator µm.
+    pub injection_point_um: [f64; 3],
+    /// Rig time of the calibration, s.
+    pub calibration_s: f64,
+    /// Rig time of finding B, s.
+    pub teach_s: f64,
+}
+
+/// Set an opened rig up the way a lab does on day one, with groove (1, 1) in view: visual
+/// calibration of the pixel scale, then injection point B found in the image
+/// ([`teach_b_between_grooves`]); both stored in `journal` for the rig and `objective` by
+/// `operator`. Until B is known the needle may not go lower than it is.
+pub fn set_up_by_vision(
+    opened: &mut OpenedRig,
+    layout: &MamLayout,
+    journal: &mut Journal,
+    objective: &str,
     operator: &str,
-) -> Result<(StageFromPixel, InjectionPoints), HeadlessError> {
-    let mut journal = Journal::open(&o.journal)?;
-    let layout = MamLayout::load(&o.layout)?;
-    let start = InjectionPoints::from_injection_point([0.0; 3]);
-    let mut opened = open_headless_rig(&o.rig_file, &layout, o.seed, start)?;
+) -> Result<SetUp, HeadlessError> {
     let here = opened
         .rig
         .needle_um()
@@ -209,17 +222,33 @@ pub fn calibrate_headless(
         .map_err(CalibrationError::from)?;
     opened.rig.set_points(InjectionPoints::holding(here));
     let cancel = Cancel::never();
+    let clock = Arc::clone(opened.rig.clock());
+    let t0 = clock.now();
     let calibration = calibrate(
         &mut opened.rig,
         &mut opened.frames,
         &CalibrationOptions::default(),
         &cancel,
     )?;
-    calibration.store(&mut journal, &o.objective, operator)?;
-    let scale = calibration.stage_from_pixel;
-    let b = teach_b_between_grooves(&mut opened, &layout, &scale, &cancel)?;
-    journal.save_injection_point(&opened.label, &o.objective, operator, TaughtBy::Vision, b)?;
-    Ok((scale, InjectionPoints::from_injection_point(b)))
+    calibration.store(journal, objective, operator)?;
+    let t1 = clock.now();
+    let b = teach_b_between_grooves(opened, layout, &calibration.stage_from_pixel, &cancel)?;
+    journal.save_injection_point(&opened.label, objective, operator, TaughtBy::Vision, b)?;
+    Ok(SetUp {
+        calibration,
+        injection_point_um: b,
+        calibration_s: (t1 - t0).as_secs_f64(),
+        teach_s: (clock.now() - t1).as_secs_f64(),
+    })
+}
+
+/// `microinject calibrate`: [`set_up_by_vision`] on the rig file, in the journal.
+pub fn calibrate_headless(o: &HeadlessRig, operator: &str) -> Result<SetUp, HeadlessError> {
+    let mut journal = Journal::open(&o.journal)?;
+    let layout = MamLayout::load(&o.layout)?;
+    let start = InjectionPoints::from_injection_point([0.0; 3]);
+    let mut opened = open_headless_rig(&o.rig_file, &layout, o.seed, start)?;
+    set_up_by_vision(&mut opened, &layout, &mut journal, &o.objective, operator)
 }
 
 /// Injection point B found in the image over clear agarose: with groove (1, 1) in view, the
