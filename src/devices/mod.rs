@@ -60,7 +60,7 @@ pub trait XyStage: Send {
 
 /// How a manipulator move is driven (Sutter MPC-200: fast move, or straight-line move at
 /// velocity V, (V+1)·81.25 µm/s on the longest axis).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum MoveSpeed {
     /// The controller's fast move (each axis at full speed).
     Fast,

@@ -67,6 +67,26 @@ impl Telemetry {
         }
     }
 
+    /// The stage's move ended at its target (the device reported it done).
+    pub fn stage_arrived(&self) {
+        if let Some(s) = &mut self.lock().stage
+            && let Some(target) = s.moving_to_um.take()
+        {
+            s.position_um = target;
+            s.at = Instant::now();
+        }
+    }
+
+    /// The manipulator's move ended at its target (the device reported it done).
+    pub fn needle_arrived(&self) {
+        if let Some(s) = &mut self.lock().needle
+            && let Some(target) = s.moving_to_um.take()
+        {
+            s.position_um = target;
+            s.at = Instant::now();
+        }
+    }
+
     /// The manipulator answered `position_um`.
     pub fn needle_at(&self, position_um: [f64; 3]) {
         let mut r = self.lock();
@@ -111,5 +131,9 @@ mod tests {
         assert_eq!(s.moving_to_um, Some([5.0, 6.0]));
         t.stage_moving_to(None);
         assert_eq!(t.reports().stage.unwrap().moving_to_um, None);
+        t.stage_moving_to(Some([7.0, 8.0]));
+        t.stage_arrived();
+        let s = t.reports().stage.unwrap();
+        assert_eq!((s.position_um, s.moving_to_um), ([7.0, 8.0], None));
     }
 }

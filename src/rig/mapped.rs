@@ -113,15 +113,22 @@ impl XyStage for Mapped<dyn XyStage, 2> {
         Ok(())
     }
 
+    /// A move that ended reports its target; one that was stopped reads where it halted.
     fn wait_for_move(&mut self, cancel: &Cancel) -> Result<(), DeviceError> {
         let ended = self.inner.wait_for_move(cancel);
-        self.telemetry.stage_moving_to(None);
+        if ended.is_ok() {
+            self.telemetry.stage_arrived();
+        } else {
+            self.telemetry.stage_moving_to(None);
+            let _ = self.position_um();
+        }
         self.reported(ended)
     }
 
     fn halt(&mut self) -> Result<(), DeviceError> {
         let halted = self.inner.halt();
         self.telemetry.stage_moving_to(None);
+        let _ = self.position_um();
         self.reported(halted)
     }
 }
@@ -158,9 +165,15 @@ impl Manipulator for Mapped<dyn Manipulator, 3> {
         Ok(())
     }
 
+    /// A move that ended reports its target; one that was stopped reads where it halted.
     fn wait_for_move(&mut self, cancel: &Cancel) -> Result<(), DeviceError> {
         let ended = self.inner.wait_for_move(cancel);
-        self.telemetry.needle_moving_to(None);
+        if ended.is_ok() {
+            self.telemetry.needle_arrived();
+        } else {
+            self.telemetry.needle_moving_to(None);
+            let _ = self.position_um();
+        }
         self.reported(ended)
     }
 
@@ -172,6 +185,7 @@ impl Manipulator for Mapped<dyn Manipulator, 3> {
     fn halt(&mut self) -> Result<(), DeviceError> {
         let halted = self.inner.halt();
         self.telemetry.needle_moving_to(None);
+        let _ = self.position_um();
         self.reported(halted)
     }
 }
@@ -243,7 +257,7 @@ mod tests {
         assert_eq!(*log.lock().unwrap(), moves);
         assert_eq!(m.limits_um()[1], AxisLimits::new(-500.0, 0.0));
         let reported = telemetry.reports().stage.unwrap();
-        assert_eq!(reported.position_um, [200.0, -100.0]);
+        assert_eq!(reported.position_um, [1.0, -2.0], "the move ended at its target");
         assert_eq!(reported.moving_to_um, None);
     }
 

@@ -103,8 +103,12 @@ pub fn write_run_csv(
     path: &Path,
 ) -> Result<(), ExportError> {
     let text = run_csv(journal, run, group)?;
-    std::fs::write(path, text).map_err(|source| ExportError::Write {
+    let write = |source| ExportError::Write {
         file: path.display().to_string(),
         source,
-    })
+    };
+    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).map_err(write)?;
+    }
+    std::fs::write(path, text).map_err(write)
 }

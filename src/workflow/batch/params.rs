@@ -17,6 +17,17 @@ pub const INJECTION_POINT: &str = "injection_point_um";
 pub const STANDBY_POINT: &str = "standby_point_um";
 /// See [`INJECTION_POINT`].
 pub const STAGE_FROM_PIXEL: &str = "stage_from_pixel";
+/// See [`INJECTION_POINT`].
+pub const YOLK: &str = "yolk";
+/// See [`INJECTION_POINT`].
+pub const PUNCTURE_SPEED_NAME: &str = "puncture_speed";
+/// See [`INJECTION_POINT`].
+pub const CLEAR_SPEED: &str = "clear_speed";
+
+/// `value` as JSON for the journal (these types always serialise).
+fn json(value: &impl serde::Serialize) -> String {
+    serde_json::to_string(value).unwrap_or_else(|e| format!("unserialisable: {e}"))
+}
 
 /// Parameters of one batch run.
 #[derive(Clone, Debug)]
@@ -63,9 +74,10 @@ impl BatchParams {
         }
     }
 
-    /// These parameters with the points and calibration a run was started with, read back
-    /// from its journal `parameters` (a resumed run goes on as it began); values that are
-    /// missing or unreadable (a run of an older version) leave these as they are.
+    /// These parameters with the points, calibration, recognition parameters and needle speeds
+    /// a run was started with, read back from its journal `parameters` (a resumed run goes on
+    /// as it began); values that are missing or unreadable (a run of an older version) leave
+    /// these as they are.
     pub fn with_stored(&self, stored: &[(String, String)]) -> Self {
         let get = |name: &str| stored.iter().find(|(n, _)| n == name).map(|(_, v)| v);
         let point = |name: &str| get(name).and_then(|v| serde_json::from_str::<[f64; 3]>(v).ok());
@@ -78,6 +90,15 @@ impl BatchParams {
         }
         if let Some(m) = get(STAGE_FROM_PIXEL).and_then(|v| serde_json::from_str(v).ok()) {
             params.stage_from_pixel = StageFromPixel(m);
+        }
+        if let Some(y) = get(YOLK).and_then(|v| serde_json::from_str(v).ok()) {
+            params.yolk = y;
+        }
+        if let Some(s) = get(PUNCTURE_SPEED_NAME).and_then(|v| serde_json::from_str(v).ok()) {
+            params.puncture_speed = s;
+        }
+        if let Some(s) = get(CLEAR_SPEED).and_then(|v| serde_json::from_str(v).ok()) {
+            params.clear_speed = s;
         }
         params
     }
@@ -98,12 +119,40 @@ impl BatchParams {
                 STAGE_FROM_PIXEL.into(),
                 serde_json::json!(self.stage_from_pixel.0).to_string(),
             ),
-            ("yolk".into(), format!("{:?}", self.yolk)),
-            (
-                "puncture_speed".into(),
-                format!("{:?}", self.puncture_speed),
-            ),
-            ("clear_speed".into(), format!("{:?}", self.clear_speed)),
+            (YOLK.into(), json(&self.yolk)),
+            (PUNCTURE_SPEED_NAME.into(), json(&self.puncture_speed)),
+            (CLEAR_SPEED.into(), json(&self.clear_speed)),
         ]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_resumed_run_reads_back_every_stored_parameter() {
+        let points = InjectionPoints::from_injection_point([12_000.0, 12_500.0, 10_000.0]);
+        let yolk = YolkParams {
+            um_per_px: 4.2,
+            ..YolkParams::default()
+        };
+        let mut first = BatchParams::new(points, StageFromPixel::isotropic(3.1), yolk, "i".into());
+        first.clear_speed = MoveSpeed::StraightLine { v: 9 };
+        let stored = first.as_pairs();
+        let later = BatchParams::new(
+            InjectionPoints::from_injection_point([1.0, 2.0, 3.0]),
+            StageFromPixel::isotropic(9.0),
+            YolkParams::default(),
+            "i".into(),
+        );
+        let resumed = later.with_stored(&stored);
+        assert_eq!(resumed.points, first.points);
+        assert_eq!(resumed.stage_from_pixel, first.stage_from_pixel);
+        assert_eq!(resumed.yolk, first.yolk);
+        assert_eq!(resumed.puncture_speed, first.puncture_speed);
+        assert_eq!(resumed.clear_speed, first.clear_speed);
+        let garbled = vec![(YOLK.to_string(), "YolkParams { .. }".to_string())];
+        assert_eq!(later.with_stored(&garbled).yolk, later.yolk);
     }
 }

@@ -154,19 +154,28 @@ impl<'a, 'b> Cycle<'a, 'b> {
         let (frame, target) = match recognised {
             Ok(r) => r,
             Err(e) if e.is_stop() => return Err(e),
-            Err(e) => {
-                let mut a = self.attempt(seq, well, Outcome::Failed);
-                a.note = e.to_string();
-                a.cycle_s = self.close_cycle();
-                self.io.journal.insert_attempt(self.job.run, &a)?;
-                self.outcome(well, Outcome::Failed, None)?;
-                return Err(e);
-            }
+            Err(e) => return self.failed_before_the_needle_went_down(seq, well, e),
         };
         match target {
             Err(why) => self.skip(seq, well, &frame, why),
             Ok(target) => self.inject(seq, well, target),
         }
+    }
+
+    /// A device failed before the needle went down: the groove's row says failed (a resumed
+    /// run tries it once more) and the run stops with the error.
+    fn failed_before_the_needle_went_down(
+        &mut self,
+        seq: usize,
+        well: &Well,
+        e: BatchError,
+    ) -> Result<(), BatchError> {
+        let mut a = self.attempt(seq, well, Outcome::Failed);
+        a.note = e.to_string();
+        a.cycle_s = self.close_cycle();
+        self.io.journal.insert_attempt(self.job.run, &a)?;
+        self.outcome(well, Outcome::Failed, None)?;
+        Err(e)
     }
 
     /// Wait for the stage, take a frame, recognise (seed 001 Fig. 6 "visual processing").
@@ -279,7 +288,11 @@ impl<'a, 'b> Cycle<'a, 'b> {
     fn inject(&mut self, seq: usize, well: &Well, target: Target) -> Result<(), BatchError> {
         let c = target.c_px;
         self.status(seq, well, Phase::Centring, Some(c));
-        let (on_b, residual_px) = self.centre_on_b(&target)?;
+        let (on_b, residual_px) = match self.centre_on_b(&target) {
+            Ok(centred) => centred,
+            Err(e) if e.is_stop() => return Err(e),
+            Err(e) => return self.failed_before_the_needle_went_down(seq, well, e),
+        };
         self.pace();
         let mut a = self.attempt(seq, well, Outcome::Intent);
         a.target_px = Some(c);
