@@ -115,7 +115,7 @@ impl ImdRigHandle {
 
     /// Start the worker that owns `rig`.
     pub fn start(rig: SimImdRig, repaint: Option<Repaint>) -> Self {
-        let pose_rig = rig.world.scene().rig.clone();
+        let pose_rig = rig.context.pose_rig().clone();
         let rig = Arc::new(Mutex::new(rig));
         let handler: Handler<ImdTask, ImdEvent> = Arc::new(move |task, ctx| {
             let mut rig = rig.lock().unwrap_or_else(|p| p.into_inner());
@@ -144,7 +144,7 @@ fn run_task(
 ) -> Result<(), TaskError> {
     match task {
         ImdTask::StageAlignment(coarse) => {
-            let pose_rig = rig.world.scene().rig.clone();
+            let pose_rig = rig.context.pose_rig().clone();
             let mut shown = Shown::new(pose_rig.cameras.len());
             let settings = StageAlignmentSettings {
                 coarse: coarse.clone(),
@@ -212,7 +212,7 @@ fn run_task(
             Ok(())
         }
         ImdTask::RefreshViews => {
-            let pose_rig = rig.world.scene().rig.clone();
+            let pose_rig = rig.context.pose_rig().clone();
             let mut pipeline = PosePipeline::new(pose_rig.clone(), Default::default())
                 .map_err(TaskError::failed)?;
             let mut shown = Shown::new(pose_rig.cameras.len());
