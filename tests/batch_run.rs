@@ -1,23 +1,29 @@
 //! Issue 5 items 1–4 on the simulated rig: a second layout runs to completion in the
-//! serpentine order of seed 001 Fig. 5 with its Table 3 metrics and CSV; a groove where nothing
-//! is recognised is skipped with its image kept; Stop during an injection leaves the sample
-//! "uncertain" and the needle at standby A; the visual calibration recovers the camera scale
-//! and refuses a featureless field.
+//! serpentine order of seed 001 Fig. 5 with its Table 3 metrics and CSV, after the set-up a
+//! lab does (visual calibration and B from the image, stored in the journal; without them the
+//! run is refused); a groove where nothing is recognised is skipped with its image kept; Stop
+//! during an injection leaves the sample "uncertain" and the needle at standby A; the visual
+//! calibration recovers the camera scale and refuses a featureless field.
 
+#[path = "common/sim_rig.rs"]
+mod sim_rig;
 use microinject::devices::{DeviceError, Frame};
 use microinject::layout::MamLayout;
+use microinject::runtime::headless::{
+    HeadlessError, HeadlessOptions, HeadlessRig, calibrate_headless, run_headless,
+};
 use microinject::store::{Journal, Outcome, export};
-use microinject::tasks::{Cancel, StopSignal};
-use microinject::workflow::batch::headless::{HeadlessOptions, run_headless};
-use microinject::workflow::batch::sim::{SimBatchRig, sim_batch_rig};
+use microinject::tasks::{Cancel, StopAware, StopSignal};
+use microinject::workflow::DEFAULT_OBJECTIVE;
 use microinject::workflow::batch::{
-    BatchEvent, BatchIo, BatchJob, Phase, RunLabels, run_batch, serpentine, start_run,
+    AutoJudge, BatchEvent, BatchIo, BatchJob, Phase, RunLabels, run_batch, serpentine, start_run,
 };
 use microinject::workflow::calibration::{
     CalibrationError, CalibrationOptions, StageFromPixel, calibrate,
 };
 use microinject::workflow::frames::FrameSource;
 use opencv::core::{CV_8UC3, Mat, Scalar};
+use sim_rig::{SimBench, sim_bench_virtual};
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 
@@ -29,16 +35,32 @@ fn shipped(name: &str) -> PathBuf {
 fn plate_4x6_runs_in_serpentine_order_with_metrics_and_csv() {
     let dir = tempfile::tempdir().unwrap();
     let db = dir.path().join("j.db");
-    let options = HeadlessOptions {
+    let rig = HeadlessRig {
+        rig_file: shipped("layouts/rig-sim.toml"),
         layout: shipped("layouts/plate-4x6.toml"),
-        rig: "sim".into(),
-        resume: None,
-        journal: db.clone(),
         seed: 2,
+        journal: db.clone(),
+        objective: DEFAULT_OBJECTIVE.into(),
+    };
+    let options = HeadlessOptions {
+        rig: rig.clone(),
+        resume: None,
         pace: Duration::ZERO,
         images: dir.path().join("images"),
         operator: "tester".into(),
     };
+    // Not set up yet: the run is refused before anything moves, and says what to do.
+    let err = run_headless(&options, &mut |_| {}).unwrap_err();
+    assert!(matches!(err, HeadlessError::NotSetUp { .. }), "{err:?}");
+    assert!(err.to_string().contains("microinject calibrate"), "{err}");
+    assert!(
+        Journal::open(&db)
+            .unwrap()
+            .interrupted_runs()
+            .unwrap()
+            .is_empty()
+    );
+    calibrate_headless(&rig, "tester").unwrap();
     let mut events = Vec::new();
     let summary = run_headless(&options, &mut |e| events.push(e)).unwrap();
     let layout = MamLayout::load(shipped("layouts/plate-4x6.toml")).unwrap();
@@ -51,6 +73,13 @@ fn plate_4x6_runs_in_serpentine_order_with_metrics_and_csv() {
     let total = summary.metrics.total().unwrap();
     assert_eq!(total.n_total, 24);
     assert!(total.r_suc >= 0.9, "R_suc {}", total.r_suc);
+    assert!(
+        attempts
+            .iter()
+            .filter(|a| a.outcome == Outcome::Injected)
+            .all(|a| a.success.is_some() && a.success_by.as_deref() == Some("auto")),
+        "the run judged each injection itself and the journal says so"
+    );
     assert_eq!(summary.metrics.rows.len(), 4);
     assert!(
         events
@@ -92,11 +121,11 @@ fn labels(path: &Path) -> RunLabels<'_> {
 }
 
 /// A run of the 4 × 6 plate started on the simulated rig, journalled in `dir`.
-fn started_plate_run(dir: &Path) -> (Journal, SimBatchRig, BatchJob) {
+fn started_plate_run(dir: &Path) -> (Journal, SimBench, BatchJob) {
     let path = shipped("layouts/plate-4x6.toml");
     let layout = MamLayout::load(&path).unwrap();
     let mut journal = Journal::open(&dir.join("j.db")).unwrap();
-    let mut sim = sim_batch_rig(&layout, 1, dir.join("images"));
+    let mut sim = sim_bench_virtual(&layout, 1, dir.join("images"));
     let job = start_run(
         &mut journal,
         layout,
@@ -116,7 +145,7 @@ fn unrecognised_grooves_are_skipped_with_their_image() {
         rig: &mut sim.rig,
         frames: &mut BlankFrames,
         journal: &mut journal,
-        judge: &mut sim.judge,
+        judge: &mut AutoJudge,
         report: &mut |_| {},
     };
     run_batch(&job, &sim.params, io, &Cancel::never()).unwrap();
@@ -127,6 +156,7 @@ fn unrecognised_grooves_are_skipped_with_their_image() {
         assert!(Path::new(a.image_path.as_ref().unwrap()).exists());
     }
     assert!(sim.world.injections().is_empty());
+    assert!(sim.referee.injections().is_empty());
 }
 
 #[test]
@@ -150,7 +180,7 @@ fn stop_during_an_injection_marks_it_uncertain_and_retracts_to_a() {
         rig: &mut sim.rig,
         frames: &mut sim.frames,
         journal: &mut journal,
-        judge: &mut sim.judge,
+        judge: &mut AutoJudge,
         report: &mut report,
     };
     let err = run_batch(&job, &sim.params, io, &cancel).unwrap_err();
@@ -168,7 +198,7 @@ fn stop_during_an_injection_marks_it_uncertain_and_retracts_to_a() {
 fn phase_correlation_recovers_the_camera_scale() {
     let layout = MamLayout::load(shipped("layouts/mam-seed001.toml")).unwrap();
     let dir = tempfile::tempdir().unwrap();
-    let mut sim = sim_batch_rig(&layout, 1, dir.path().to_path_buf());
+    let mut sim = sim_bench_virtual(&layout, 1, dir.path().to_path_buf());
     let start = sim.rig.stage_um().unwrap();
     let options = CalibrationOptions::default();
     let cal = calibrate(&mut sim.rig, &mut sim.frames, &options, &Cancel::never()).unwrap();
@@ -207,7 +237,7 @@ fn phase_correlation_recovers_the_camera_scale() {
 fn a_featureless_field_gives_an_error_not_a_scale() {
     let layout = MamLayout::load(shipped("layouts/mam-seed001.toml")).unwrap();
     let dir = tempfile::tempdir().unwrap();
-    let mut sim = sim_batch_rig(&layout, 1, dir.path().to_path_buf());
+    let mut sim = sim_bench_virtual(&layout, 1, dir.path().to_path_buf());
     // Far outside the dish: bare agarose under the fixed illumination and sensor noise.
     let empty = [100_000.0, 70_000.0];
     sim.rig.move_stage_to(empty, &Cancel::never()).unwrap();

@@ -1,12 +1,18 @@
 //! UI tests driving the real operator app on the simulated rig, as a user would (egui_kittest):
-//! log in wrong then right, jog, snap, Stop during a move, disabled/enabled states; and the
-//! screenshots the README shows.
+//! log in wrong then right, jog, snap, Stop during a move, disabled/enabled states, the set-up
+//! a lab does on day one (Visual calibration, B taught by jogging the needle and Teach B)
+//! before Auto microinjection of the whole MAM; and the screenshots the README shows. The rig
+//! opens on a worker thread: each test waits for it to connect. Tests that are not about
+//! setting the rig up store a calibration and B in their journal first ([`pre_calibrate`], as
+//! `microinject calibrate` does).
 
 use egui_kittest::Harness;
 
 #[path = "common/app.rs"]
 mod app_setup;
-use app_setup::{PASSWORD, USER, harness, log_in, options, save};
+use app_setup::{
+    PASSWORD, USER, connected, harness, log_in, options, pre_calibrate, save, wait_connected,
+};
 use egui_kittest::kittest::{NodeT, Queryable};
 use microinject::app::MicroinjectApp;
 use microinject::app::running_status::RigState;
@@ -19,7 +25,17 @@ fn run_until(
     what: &str,
     done: impl Fn(&MicroinjectApp) -> bool,
 ) {
-    let deadline = Instant::now() + Duration::from_secs(20);
+    run_until_within(h, what, Duration::from_secs(20), done);
+}
+
+/// [`run_until`] with its own deadline.
+fn run_until_within(
+    h: &mut Harness<'_, MicroinjectApp>,
+    what: &str,
+    timeout: Duration,
+    done: impl Fn(&MicroinjectApp) -> bool,
+) {
+    let deadline = Instant::now() + timeout;
     while !done(h.state()) {
         assert!(Instant::now() < deadline, "timed out waiting for: {what}");
         std::thread::sleep(Duration::from_millis(10));
@@ -36,11 +52,24 @@ fn idle(app: &MicroinjectApp) -> bool {
     app.status().state == RigState::Idle
 }
 
+/// Step the UI until the stage has reported a position, at rest, read after `since` (the idle
+/// poller reads the devices every 250 ms: a move that ended shows with the next read).
+fn stage_report_after(h: &mut Harness<'_, MicroinjectApp>, since: Instant) {
+    run_until(h, "a stage position report", |a| {
+        a.rig()
+            .unwrap()
+            .reports()
+            .stage
+            .is_some_and(|s| s.at > since && s.moving_to_um.is_none())
+    });
+}
+
 #[test]
 fn login_wrong_then_right_enables_the_essential_buttons() {
     let dir = tempfile::tempdir().unwrap();
-    let mut h = harness(&options(dir.path()));
-    h.run_steps(3);
+    let opts = options(dir.path());
+    pre_calibrate(&opts);
+    let mut h = connected(&opts);
     for label in [
         "Start",
         "Go to standby A",
@@ -79,7 +108,7 @@ fn login_wrong_then_right_enables_the_essential_buttons() {
 #[test]
 fn jog_moves_the_stage_by_the_step_and_the_live_view_follows() {
     let dir = tempfile::tempdir().unwrap();
-    let mut h = harness(&options(dir.path()));
+    let mut h = connected(&options(dir.path()));
     log_in(&mut h, USER, PASSWORD);
     run_until(&mut h, "a live frame and telemetry", |a| {
         a.data().stage_um.is_some() && a.data().live_fps > 0.0
@@ -89,6 +118,7 @@ fn jog_moves_the_stage_by_the_step_and_the_live_view_follows() {
     run_until(&mut h, "the jog to finish", |a| {
         a.data().tasks_done >= 1 && idle(a)
     });
+    stage_report_after(&mut h, Instant::now());
     let after = h.state().data().stage_um.unwrap();
     assert!(
         (after[0] - before[0] - 500.0).abs() < 0.5,
@@ -102,7 +132,7 @@ fn jog_moves_the_stage_by_the_step_and_the_live_view_follows() {
 fn snap_saves_a_picture_and_shows_it() {
     let dir = tempfile::tempdir().unwrap();
     let opts = options(dir.path());
-    let mut h = harness(&opts);
+    let mut h = connected(&opts);
     run_until(&mut h, "a live frame", |a| a.data().live_fps > 0.0);
     h.get_by_label("Snap").click();
     run_until(&mut h, "the snapshot to be saved", |a| {
@@ -121,18 +151,24 @@ fn snap_saves_a_picture_and_shows_it() {
 #[test]
 fn stop_during_a_move_halts_it_and_clears_the_queue() {
     let dir = tempfile::tempdir().unwrap();
-    let mut h = harness(&options(dir.path()));
+    let opts = options(dir.path());
+    pre_calibrate(&opts);
+    let mut h = connected(&opts);
     log_in(&mut h, USER, PASSWORD);
     run_until(&mut h, "telemetry", |a| a.data().needle_um.is_some());
     let stage_before = h.state().data().stage_um.unwrap();
+    let shown = h.state().data();
+    let (standby, b) = (shown.standby_um.unwrap(), shown.injection_um.unwrap());
+    let taught = h.state().rig().unwrap().stored.taught.as_ref().unwrap();
+    assert_eq!(b, taught.injection_point_um, "B in force is the stored one");
     h.get_by_label("Go to injection B").click();
     h.run_steps(2);
     h.get_by_label("Stage X+").click();
     h.get_by_label("Stage Y+").click();
     h.run_steps(2);
+    // The manipulator reports the move it started (the data display's "Needle moving to").
     run_until(&mut h, "the needle to start moving", |a| {
-        matches!(a.status().state, RigState::Running(_))
-            && a.rig().unwrap().world.manipulator_is_moving()
+        matches!(a.status().state, RigState::Running(_)) && a.data().needle_target_um.is_some()
     });
     assert_eq!(
         h.state().rig().unwrap().board.queued().len(),
@@ -143,15 +179,31 @@ fn stop_during_a_move_halts_it_and_clears_the_queue() {
     run_until(&mut h, "the stop to take effect", |a| {
         a.data().tasks_cancelled >= 3 && idle(a)
     });
+    // A position read after the stop (the idle poller reads the devices every 250 ms).
+    let stopped = Instant::now();
+    run_until(&mut h, "a position report after the stop", |a| {
+        a.rig()
+            .unwrap()
+            .reports()
+            .needle
+            .is_some_and(|n| n.at > stopped)
+    });
     let app = h.state();
     let rig = app.rig().unwrap();
     assert!(rig.board.queued().is_empty(), "Stop clears the queue");
-    assert!(!rig.world.manipulator_is_moving(), "Stop halts the needle");
-    let needle = app.data().needle_um.unwrap();
-    let b = rig.initial_points.injection_point_um;
+    let reported = rig.reports().needle.unwrap();
+    assert_eq!(reported.moving_to_um, None, "Stop halts the needle");
+    let needle = reported.position_um;
     assert!(
         (needle[2] - b[2]).abs() > 10.0,
         "the needle never reached B"
+    );
+    // Stopped below the safe height, it was retracted to A; above, it stays where it halted.
+    let safe = microinject::workflow::InjectionPoints::from_injection_point(b).safe_height_um();
+    assert!(
+        needle[2] >= safe - 1.0,
+        "the needle is not left low after a Stop: z {} µm, safe height {safe} µm, A {standby:?}",
+        needle[2]
     );
     let stage_after = app.data().stage_um.unwrap();
     assert_eq!(stage_after, stage_before, "the queued jogs never ran");
@@ -163,7 +215,9 @@ fn stop_during_a_move_halts_it_and_clears_the_queue() {
 #[test]
 fn screenshots_of_the_app() {
     let dir = tempfile::tempdir().unwrap();
-    let mut h = harness(&options(dir.path()));
+    let opts = options(dir.path());
+    pre_calibrate(&opts);
+    let mut h = connected(&opts);
     run_until(&mut h, "a live frame", |a| a.data().live_fps > 0.0);
     h.get_by_label("Login").click();
     h.run_steps(3);
@@ -173,7 +227,7 @@ fn screenshots_of_the_app() {
     run_until(&mut h, "the jog to finish", |a| {
         a.data().tasks_done >= 1 && idle(a)
     });
-    std::thread::sleep(Duration::from_millis(100));
+    stage_report_after(&mut h, Instant::now());
     h.run_steps(3);
     save(&mut h, "app-main.png");
 }
@@ -191,7 +245,7 @@ fn a_malformed_layout_or_users_file_is_reported_and_the_app_still_starts() {
     opts.rig.layout_path = layout;
     std::fs::write(&opts.users_path, "[[user]]\nname = \"bob\"\nrole = \n").unwrap();
     let mut h = harness(&opts);
-    h.run_steps(3);
+    wait_connected(&mut h);
     let app = h.state();
     assert!(app.rig().is_none());
     assert_eq!(app.status().state, RigState::Unavailable);
@@ -285,7 +339,7 @@ fn the_app_runs_its_real_drivers_against_the_pty_simulators() {
     opts.rig.rig_file = rig_file;
     opts.rig.pty_simulators = Some(links);
     let mut h = harness(&opts);
-    h.run_steps(3);
+    wait_connected(&mut h);
     let app = h.state();
     assert!(app.rig().is_some(), "log: {:?}", app.status().log);
     let devices: Vec<String> = app
@@ -305,6 +359,9 @@ fn the_app_runs_its_real_drivers_against_the_pty_simulators() {
         "{devices:?}"
     );
     log_in(&mut h, USER, PASSWORD);
+    run_until(&mut h, "the BBD103's first position report", |a| {
+        a.data().stage_um.is_some()
+    });
     let before = h.state().data().stage_um.unwrap();
     h.get_by_label("Stage X+").click();
     run_until(&mut h, "a jog over the BBD103 driver", |a| {
@@ -316,6 +373,7 @@ fn the_app_runs_its_real_drivers_against_the_pty_simulators() {
         "log: {:?}",
         h.state().status().log
     );
+    stage_report_after(&mut h, Instant::now());
     let after = h.state().data().stage_um.unwrap();
     assert!(
         (after[0] - before[0] - 500.0).abs() < 1.0,
@@ -324,32 +382,106 @@ fn the_app_runs_its_real_drivers_against_the_pty_simulators() {
     );
 }
 
+/// Press `label` `times` times, then step the UI until each of those tasks has ended.
+fn press(h: &mut Harness<'_, MicroinjectApp>, label: &str, times: u32) {
+    let ended = |a: &MicroinjectApp| a.data().tasks_done + a.data().tasks_failed;
+    let until = ended(h.state()) + times;
+    for _ in 0..times {
+        h.get_by_label(label).click();
+        h.run_steps(1);
+    }
+    run_until_within(h, label, Duration::from_secs(60), |a| {
+        ended(a) >= until && idle(a)
+    });
+}
+
+/// The user's path on day one: log in, Visual calibration, move to clear agarose, jog the
+/// needle tip onto the crosshair down to the agarose and press Teach B (stored), then Auto
+/// microinjection of the whole MAM, judged by the run itself.
 #[test]
-fn auto_microinjection_after_login_runs_the_whole_mam_to_the_end() {
+fn auto_microinjection_after_login_and_set_up_runs_the_whole_mam_to_the_end() {
     let dir = tempfile::tempdir().unwrap();
     let mut opts = options(dir.path());
     opts.rig.virtual_clock = true;
-    let mut h = harness(&opts);
+    let mut h = connected(&opts);
     assert!(
         !is_enabled(&h, "Auto microinjection"),
         "disabled before login"
     );
     log_in(&mut h, USER, PASSWORD);
     run_until(&mut h, "a live frame", |a| a.data().live_fps > 0.0);
-    h.get_by_label("Auto microinjection").click();
-    let deadline = Instant::now() + Duration::from_secs(240);
-    while !(h.state().data().tasks_done >= 1 && idle(h.state())) {
+    for label in [
+        "Auto microinjection",
+        "Go to injection B",
+        "Find needle tip",
+    ] {
         assert!(
-            Instant::now() < deadline,
-            "the run did not finish: {:?}",
-            h.state().status().log.back()
+            !is_enabled(&h, label),
+            "{label} waits for the set-up (B not taught, no calibration)"
         );
+    }
+    let no_failure = |h: &Harness<'_, MicroinjectApp>| {
         assert_eq!(
             h.state().data().tasks_failed,
             0,
             "log: {:?}",
             h.state().status().log
         );
+    };
+    h.get_by_label("Visual calibration").click();
+    run_until_within(
+        &mut h,
+        "the visual calibration",
+        Duration::from_secs(60),
+        |a| a.data().tasks_done + a.data().tasks_failed >= 1 && idle(a),
+    );
+    no_failure(&h);
+    assert!(!is_enabled(&h, "Auto microinjection"), "still waits for B");
+    assert!(is_enabled(&h, "Find needle tip"), "calibrated");
+    // Clear agarose: half a pitch (4 × 500 µm) right and down, between four grooves.
+    press(&mut h, "Stage X+", 4);
+    press(&mut h, "Stage Y+", 4);
+    // The needle starts at the simulated mounting's standby point, 2000 µm back from the
+    // crosshair in x and 2000 µm above the agarose (the test knows the simulator): 20 jogs of
+    // 100 µm forward, then 20 down.
+    press(&mut h, "Needle X+", 20);
+    press(&mut h, "Needle Z−", 20);
+    press(&mut h, "Teach B", 1);
+    // A run starts with groove (1, 1) in view (it is the run's origin): the needle goes back
+    // up to standby A and the stage back to the first groove.
+    press(&mut h, "Go to standby A", 1);
+    press(&mut h, "Stage X−", 4);
+    press(&mut h, "Stage Y−", 4);
+    no_failure(&h);
+    let journal = microinject::store::Journal::open(&opts.rig.journal_path).unwrap();
+    let label = opts.rig.rig_file.display().to_string();
+    let taught = journal
+        .injection_point(&label, &opts.rig.objective)
+        .unwrap()
+        .expect("B stored for the rig and objective");
+    assert_eq!(taught.how, microinject::store::TaughtBy::Hand);
+    let mounting = microinject::sim::devices::SimRigConfig::default().needle_tip_at_axis_um;
+    assert_eq!(
+        taught.injection_point_um, mounting,
+        "the needle was jogged onto B"
+    );
+    assert_eq!(
+        h.state().data().injection_um,
+        Some(taught.injection_point_um),
+        "the taught B is in force"
+    );
+    assert!(is_enabled(&h, "Auto microinjection"), "set up");
+
+    h.get_by_label("Auto microinjection").click();
+    let deadline = Instant::now() + Duration::from_secs(240);
+    let until = h.state().data().tasks_done + 1;
+    while !(h.state().data().tasks_done >= until && idle(h.state())) {
+        assert!(
+            Instant::now() < deadline,
+            "the run did not finish: {:?}",
+            h.state().status().log.back()
+        );
+        no_failure(&h);
         std::thread::sleep(Duration::from_millis(20));
         h.step();
     }
@@ -369,10 +501,18 @@ fn auto_microinjection_after_login_runs_the_whole_mam_to_the_end() {
         "{} injections",
         app.data().injections
     );
-    let journal = microinject::store::Journal::open(&opts.rig.journal_path).unwrap();
     assert!(
         journal.interrupted_runs().unwrap().is_empty(),
         "the run is marked finished"
+    );
+    let run = app.run_panel().run.expect("the run's id");
+    let attempts = journal.attempts(run).unwrap();
+    assert!(
+        attempts
+            .iter()
+            .filter(|a| a.outcome == microinject::store::Outcome::Injected)
+            .all(|a| a.success.is_some() && a.success_by.as_deref() == Some("auto")),
+        "every injection is judged and the journal says who judged it"
     );
 }
 
@@ -380,7 +520,7 @@ fn auto_microinjection_after_login_runs_the_whole_mam_to_the_end() {
 fn visual_calibration_measures_3_um_per_px_and_stores_it() {
     let dir = tempfile::tempdir().unwrap();
     let opts = options(dir.path());
-    let mut h = harness(&opts);
+    let mut h = connected(&opts);
     assert!(
         !is_enabled(&h, "Visual calibration"),
         "disabled before login"
@@ -415,10 +555,8 @@ fn visual_calibration_measures_3_um_per_px_and_stores_it() {
         .unwrap();
     assert!((a - 3.0).abs() < 0.03, "{line}");
     let journal = microinject::store::Journal::open(&opts.rig.journal_path).unwrap();
-    let stored = microinject::workflow::calibration::StageFromPixel::stored(
-        &journal,
-        microinject::app::CALIBRATED_OBJECTIVE,
-    )
-    .unwrap();
+    let stored =
+        microinject::workflow::calibration::StageFromPixel::stored(&journal, &opts.rig.objective)
+            .unwrap();
     assert!(stored.is_some(), "the calibration is in the journal");
 }

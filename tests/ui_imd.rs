@@ -8,7 +8,7 @@ use egui_kittest::Harness;
 
 #[path = "common/app.rs"]
 mod app_setup;
-use app_setup::{PASSWORD, USER, harness, log_in, options, save};
+use app_setup::{PASSWORD, USER, connected, log_in, options, save};
 use egui_kittest::kittest::Queryable;
 use microinject::app::MicroinjectApp;
 use microinject::app::imd_window::{ImdWindow, TITLE, TaskKind, TaskState, TaskStatus};
@@ -22,8 +22,7 @@ static ONE_AT_A_TIME: Mutex<()> = Mutex::new(());
 
 /// The app, logged in, with the IMD window open and its rig started.
 fn open_imd(dir: &Path) -> Harness<'static, MicroinjectApp> {
-    let mut h = harness(&options(dir));
-    h.run_steps(3);
+    let mut h = connected(&options(dir));
     log_in(&mut h, USER, PASSWORD);
     assert!(h.state().session().is_some(), "logged in");
     assert!(
@@ -32,6 +31,17 @@ fn open_imd(dir: &Path) -> Harness<'static, MicroinjectApp> {
     );
     h.get_by_label("IMD workflow").click();
     h.run_steps(3);
+    // The IMD rig starts on a worker thread; the window says "connecting" meanwhile.
+    let started = Instant::now();
+    while h.state().imd().connecting() {
+        assert!(
+            started.elapsed() < Duration::from_secs(60),
+            "the IMD rig never started"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+        h.step();
+    }
+    h.run_steps(2);
     let imd = h.state().imd();
     assert!(imd.rig_started(), "{:?}", imd.start_error());
     h

@@ -1,14 +1,22 @@
 //! The operator app as the UI tests start it: a temporary users file with one operator, the
-//! simulated rig on the shipped layout, headless wgpu rendering, and logging in as a user does.
+//! simulated rig on the shipped layout, headless wgpu rendering, waiting for the rig to connect
+//! (it opens on a worker thread), logging in as a user does, and (for tests that are not about
+//! teaching) a visual calibration and injection point B stored in the test journal beforehand.
+
+// Each test target that includes this file uses a part of it.
+#![allow(dead_code)]
 
 use egui_kittest::Harness;
 use egui_kittest::kittest::Queryable;
+use microinject::app::running_status::RigState;
 use microinject::app::{AppOptions, MicroinjectApp};
 use microinject::auth::{Role, UserStore};
-use microinject::runtime::SimRigOptions;
+use microinject::runtime::RigStartOptions;
+use microinject::runtime::headless::{HeadlessRig, calibrate_headless};
 use microinject::sim::Illumination;
+use microinject::workflow::DEFAULT_OBJECTIVE;
 use std::path::Path;
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 #[path = "screenshots.rs"]
 mod screenshots;
@@ -24,7 +32,7 @@ pub fn options(dir: &Path) -> AppOptions {
     store.add(USER, PASSWORD, Role::Operator).expect("add user");
     store.save().expect("save users");
     AppOptions {
-        rig: SimRigOptions {
+        rig: RigStartOptions {
             layout_path: Path::new(env!("CARGO_MANIFEST_DIR")).join("layouts/mam-seed001.toml"),
             rig_file: Path::new(env!("CARGO_MANIFEST_DIR")).join("layouts/rig-sim.toml"),
             seed: 7,
@@ -34,11 +42,27 @@ pub fn options(dir: &Path) -> AppOptions {
             pty_simulators: None,
             journal_path: dir.join("journal.db"),
             run_images: dir.join("runs"),
+            objective: DEFAULT_OBJECTIVE.to_string(),
         },
         users_path: users,
         picture_folder: dir.join("pictures"),
         vision_config: dir.join("yolk.toml"),
     }
+}
+
+/// Store a visual calibration and injection point B for the app's rig file, layout, seed and
+/// objective in its journal, the way `microinject calibrate` does (from the simulated image,
+/// never from the simulator's truth), before the app starts: for tests that are not about
+/// teaching B.
+pub fn pre_calibrate(options: &AppOptions) {
+    let rig = HeadlessRig {
+        rig_file: options.rig.rig_file.clone(),
+        layout: options.rig.layout_path.clone(),
+        seed: options.rig.seed,
+        journal: options.rig.journal_path.clone(),
+        objective: options.rig.objective.clone(),
+    };
+    calibrate_headless(&rig, USER).expect("calibration and B from the simulated image");
 }
 
 /// The app at 1600 × 1000, rendered headless.
@@ -48,6 +72,34 @@ pub fn harness(options: &AppOptions) -> Harness<'static, MicroinjectApp> {
         .with_size([1600.0, 1000.0])
         .wgpu()
         .build_ui_state(|ui, app: &mut MicroinjectApp| app.ui(ui), app)
+}
+
+/// Step the UI until the rig opened on its worker thread has connected (or failed to).
+pub fn wait_connected(h: &mut Harness<'_, MicroinjectApp>) {
+    let started = Instant::now();
+    while h.state().status().state == RigState::Connecting {
+        assert!(
+            started.elapsed() < Duration::from_secs(60),
+            "the rig never connected: {:?}",
+            h.state().status().log
+        );
+        std::thread::sleep(Duration::from_millis(10));
+        h.step();
+    }
+    h.run_steps(2);
+}
+
+/// The app of [`harness`], stepped until its rig has connected; fails when the rig did not
+/// start.
+pub fn connected(options: &AppOptions) -> Harness<'static, MicroinjectApp> {
+    let mut h = harness(options);
+    wait_connected(&mut h);
+    assert!(
+        h.state().rig().is_some(),
+        "the rig did not start: {:?}",
+        h.state().status().log
+    );
+    h
 }
 
 /// Open the Login window if needed, type `name` and `password`, press Log in, and wait for the
@@ -73,10 +125,10 @@ pub fn log_in(h: &mut Harness<'_, MicroinjectApp>, name: &str, password: &str) {
     let started = Instant::now();
     while h.query_by_label("checking…").is_some() {
         assert!(
-            started.elapsed() < std::time::Duration::from_secs(30),
+            started.elapsed() < Duration::from_secs(30),
             "the login check never answered"
         );
-        std::thread::sleep(std::time::Duration::from_millis(20));
+        std::thread::sleep(Duration::from_millis(20));
         h.step();
     }
     h.run_steps(3);

@@ -99,7 +99,9 @@ mod tests {
             layout.pitch_x_um, layout.pitch_y_um,
             "fixture: a square grid"
         );
-        let one_pitch = 2.0 * (layout.pitch_x_um / 2_000_000.0).sqrt();
+        // Rest to rest over one pitch with a triangular profile, in rig time (1 ns steps).
+        let one_pitch =
+            Duration::from_secs_f64(2.0 * (layout.pitch_x_um / 2_000_000.0).sqrt()).as_secs_f64();
         let moves = serpentine(&layout).len() - 1;
         assert!((b.stage_s - moves as f64 * one_pitch).abs() < 1e-9, "{b:?}");
         assert!((b.total_s() - (b.stage_s + b.needle_s + b.injection_s)).abs() < 1e-12);
