@@ -137,6 +137,55 @@ fn started_plate_run(dir: &Path) -> (Journal, SimBench, BatchJob) {
     (journal, sim, job)
 }
 
+/// The run's own judgement against the simulator's truth, after the run (the referee): the
+/// injections it counts as successes went into the true yolks of their grooves.
+#[test]
+fn the_runs_judgement_agrees_with_the_true_yolks() {
+    let dir = tempfile::tempdir().unwrap();
+    let (mut journal, mut sim, job) = started_plate_run(dir.path());
+    let io = BatchIo {
+        rig: &mut sim.rig,
+        frames: &mut sim.frames,
+        journal: &mut journal,
+        judge: &mut AutoJudge,
+        report: &mut |_| {},
+    };
+    let summary = run_batch(&job, &sim.params, io, &Cancel::never()).unwrap();
+    let total = summary.metrics.total().unwrap();
+    assert_eq!(total.n_total, 24);
+    assert!(total.r_suc >= 0.9, "R_suc as recorded {}", total.r_suc);
+    let verdicts = sim.referee.injections();
+    let hits = verdicts.iter().filter(|v| v.hit).count();
+    assert!(
+        hits as f64 >= 0.9 * 24.0,
+        "{hits} of 24 inside the true yolk: {verdicts:?}"
+    );
+    let attempts = journal.attempts(job.run).unwrap();
+    let injected: Vec<_> = attempts
+        .iter()
+        .filter(|a| a.outcome == Outcome::Injected)
+        .collect();
+    assert_eq!(
+        injected.len(),
+        verdicts.len(),
+        "one injection per injected groove"
+    );
+    for (a, v) in injected.iter().zip(&verdicts) {
+        assert_eq!(
+            v.well,
+            Some((a.m, a.n)),
+            "the injection went into its own groove"
+        );
+        if a.success == Some(true) {
+            assert!(
+                v.hit,
+                "judged a success but {:.0} µm off the true yolk: {a:?}",
+                v.miss_um
+            );
+        }
+    }
+}
+
 #[test]
 fn unrecognised_grooves_are_skipped_with_their_image() {
     let dir = tempfile::tempdir().unwrap();
