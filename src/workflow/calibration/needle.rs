@@ -38,15 +38,24 @@ const SEARCH_STEPS: usize = 12;
 const PROBE_UM: f64 = 150.0;
 /// Coarse descent step, µm.
 const COARSE_STEP_UM: f64 = 100.0;
-/// The tip counts as sharp once its sighting moves less than this between coarse steps: far
-/// out of focus the blur halo drags the sighting ahead of the tip, and it shrinks back as the
-/// needle comes down into focus.
-const TIP_STEADY_PX: f64 = 1.0;
-/// Coarse steps with a steady tip that mean it is near the focal plane (the agarose surface).
-const FOCUS_STEADY_STEPS: usize = 2;
+/// The tip counts as sharp once its sighting holds still between coarse steps: far out of focus
+/// the blur halo drags the sighting around, and it settles as the needle comes into focus.
+/// Still: moving less than [`TIP_STILL_PX`] for [`STILL_STEPS`] steps in a row, or less than
+/// [`TIP_QUIET_PX`] for [`QUIET_STEPS`] (the sensor noise alone jitters a sighting by about a
+/// pixel).
+const TIP_STILL_PX: f64 = 1.0;
+/// See [`TIP_STILL_PX`].
+const STILL_STEPS: usize = 2;
+/// See [`TIP_STILL_PX`].
+const TIP_QUIET_PX: f64 = 2.5;
+/// See [`TIP_STILL_PX`].
+const QUIET_STEPS: usize = 4;
 /// How far the needle rises from where the tip came into focus, µm: more than the depth of
 /// field, so the fine descent starts above the surface.
 const RISE_AFTER_FOCUS_UM: f64 = 300.0;
+/// How far the fine descent may go below where it starts, µm: the steady sighting can come
+/// up to about a millimetre above the surface.
+const FINE_RANGE_UM: f64 = 1500.0;
 /// Fine descent step near the surface, µm (the accuracy of B in z).
 const FINE_STEP_UM: f64 = 10.0;
 /// Most descent, µm, before giving up (the needle never went lower than this below its start).
@@ -128,8 +137,8 @@ pub fn find_injection_point(
     };
     tracing::debug!(?at, tip_px = ?t0, "needle tip in view");
     let mut tip_px = t0;
-    let mut steady = 0;
-    while steady < FOCUS_STEADY_STEPS {
+    let (mut still, mut quiet) = (0, 0);
+    while still < STILL_STEPS && quiet < QUIET_STEPS {
         if start[2] - at[2] > MAX_DESCENT_UM {
             return Err(not_found("the tip never came into focus".into()));
         }
@@ -138,7 +147,8 @@ pub fn find_injection_point(
         let seen = tip(rig, frames, &reference, cancel)?.unwrap_or(tip_px);
         let moved = (seen[0] - tip_px[0]).hypot(seen[1] - tip_px[1]);
         tracing::debug!(z = at[2], ?seen, moved, "coarse descent");
-        steady = if moved < TIP_STEADY_PX { steady + 1 } else { 0 };
+        still = if moved < TIP_STILL_PX { still + 1 } else { 0 };
+        quiet = if moved < TIP_QUIET_PX { quiet + 1 } else { 0 };
         tip_px = seen;
     }
     at[2] += RISE_AFTER_FOCUS_UM;
@@ -159,7 +169,7 @@ pub fn find_injection_point(
     )?;
     let ahead = direction(px_per_um);
     let mut before = frame(rig, frames, cancel)?;
-    let floor = at[2] - 3.0 * RISE_AFTER_FOCUS_UM;
+    let floor = at[2] - FINE_RANGE_UM;
     loop {
         let next = [at[0], at[1], at[2] - FINE_STEP_UM];
         if next[2] < floor {
