@@ -5,8 +5,8 @@
 //! cores; the peak of S(z) is as sharp, its noise floor a little noisier. The full-size study
 //! runs with `-- --ignored`.
 
-use microinject::sim::imd::stereoscope::{SampleHolder, StereoscopeModel, render_stereoscope};
 use microinject::bench::focus::{EPS_UM, FocusStudy, focus_study};
+use microinject::sim::imd::stereoscope::{SampleHolder, StereoscopeModel, render_stereoscope};
 use std::time::Instant;
 
 fn check(study: &FocusStudy) {

@@ -296,7 +296,7 @@ impl KillPhase {
 }
 
 /// The grooves' rows as a resume will see them (an open intent counts as uncertain).
-fn settled_rows(journal: &Journal, run: Option<RunId>) -> Vec<(u32, u32, &'static str, u32)> {
+fn settled_rows(journal: &Journal, run: Option<RunId>) -> Vec<Row> {
     let Some(run) = run else { return Vec::new() };
     journal
         .attempts(run)
@@ -328,13 +328,16 @@ fn open_intents(journal: &Journal, run: Option<RunId>) -> HashSet<(u32, u32)> {
         .collect()
 }
 
+/// A journal row as the kill classification compares it: (M, N, outcome, tries).
+type Row = (u32, u32, &'static str, u32);
+
 /// Where the kill of a process landed: `before` is what the journal held when it started and
 /// `open_before` the intents the previous kill left open; `new_pulses` what it triggered.
 /// With the groove whose intent it left open, if any.
 fn classify(
     journal: &Journal,
     run: Option<RunId>,
-    (before, open_before): (&[(u32, u32, &'static str, u32)], &HashSet<(u32, u32)>),
+    (before, open_before): (&[Row], &HashSet<(u32, u32)>),
     new_pulses: &[Pulse],
     layout: &MamLayout,
 ) -> (KillPhase, Option<(u32, u32)>) {

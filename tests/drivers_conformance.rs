@@ -3,8 +3,8 @@
 //! over its pty: home, absolute move, position and status read-back, clean close. The clients
 //! are installed into a virtual environment by scripts/python-clients.sh when missing.
 
-use microinject::sim::pty::SimDevices;
 use microinject::sim::devices::SimRigConfig;
+use microinject::sim::pty::SimDevices;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::time::Duration;

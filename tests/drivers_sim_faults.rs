@@ -2,8 +2,8 @@
 //! garbage, truncated reply, drive not connected), and simulator quirks seen on the raw wire.
 
 use microinject::devices::drivers::sutter_mpc200::{Mpc200, Mpc200Config};
-use microinject::sim::pty::Fault;
 use microinject::devices::{DeviceError, Manipulator, MoveSpeed, XyStage};
+use microinject::sim::pty::Fault;
 use microinject::tasks::Cancel;
 use std::io::{Read, Write};
 use std::time::{Duration, Instant};

@@ -1,10 +1,10 @@
 //! The simulated microscope camera on the simulated rig: what it shows follows the stage,
 //! the manipulator, the focus and the illumination (seed 001 Fig. 7).
 
-use microinject::sim::devices::camera::SimCamera;
-use microinject::sim::devices::{SimRig, SimRigConfig};
 use microinject::devices::{Camera, Manipulator, MoveSpeed, XyStage};
 use microinject::layout::{MamLayout, SampleKind};
+use microinject::sim::devices::camera::SimCamera;
+use microinject::sim::devices::{SimRig, SimRigConfig};
 use microinject::sim::{CameraModel, Illumination, Scene, SceneOptions};
 use microinject::tasks::Cancel;
 use opencv::core::{self, Mat};

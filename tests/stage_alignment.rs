@@ -3,12 +3,12 @@
 //! brought to the target within 0.5 cm on the fused estimate and, by the simulator's truth, far
 //! closer; with the markers covered mid-run the stage is halted and the task stops.
 
+use microinject::devices::context_cameras::{ContextCameras, ContextFrame};
 use microinject::devices::{DeviceError, Manipulator};
 use microinject::sim::imd::ImdScene;
 use microinject::sim::imd::rig::SimImdRig;
 use microinject::tasks::Cancel;
 use microinject::vision::pose::PoseRig;
-use microinject::devices::context_cameras::{ContextCameras, ContextFrame};
 use microinject::workflow::imd::stage_alignment::{AlignmentError, AlignmentSettings, align_stage};
 use nalgebra::Vector2;
 use opencv::prelude::*;

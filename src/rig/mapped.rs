@@ -257,7 +257,11 @@ mod tests {
         assert_eq!(*log.lock().unwrap(), moves);
         assert_eq!(m.limits_um()[1], AxisLimits::new(-500.0, 0.0));
         let reported = telemetry.reports().stage.unwrap();
-        assert_eq!(reported.position_um, [1.0, -2.0], "the move ended at its target");
+        assert_eq!(
+            reported.position_um,
+            [1.0, -2.0],
+            "the move ended at its target"
+        );
         assert_eq!(reported.moving_to_um, None);
     }
 
