@@ -4,7 +4,9 @@
 //! picture folder, run images and recognition parameters in folders that do not exist yet,
 //! connects without a complaint, and Snap creates its folder.
 
-use egui::accesskit::Role;
+#[path = "common/app.rs"]
+mod app_setup;
+
 use egui_kittest::Harness;
 use egui_kittest::kittest::Queryable;
 use microinject::app::running_status::RigState;
@@ -176,17 +178,7 @@ fn run_until(
 }
 
 fn log_in(h: &mut Harness<'_, MicroinjectApp>) {
-    h.get_by_label("Login").click();
-    h.run_steps(3);
-    let name = h.get_by_role_and_label(Role::TextInput, "User name");
-    name.focus();
-    name.type_text(USER);
-    h.run_steps(2);
-    let password = h.get_by_role_and_label(Role::PasswordInput, "Password");
-    password.focus();
-    password.type_text(PASSWORD);
-    h.run_steps(2);
-    h.get_by_label("Log in").click();
+    app_setup::log_in(h, USER, PASSWORD);
     run_until(h, "the login", Duration::from_secs(30), |a| {
         a.session().is_some()
     });

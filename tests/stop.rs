@@ -4,6 +4,9 @@
 //! the task ends cancelled, the devices report no move in progress and their positions stay put,
 //! and after the batch the needle is back at standby point A.
 
+#[path = "common/app.rs"]
+mod app_setup;
+
 use egui::accesskit::Role;
 use egui_kittest::Harness;
 use egui_kittest::kittest::{NodeT, Queryable};
@@ -73,17 +76,7 @@ fn logged_in_app(options: &AppOptions) -> Harness<'static, MicroinjectApp> {
         a.rig().is_some() || a.status().state == RigState::Unavailable
     });
     assert!(h.state().rig().is_some(), "{:?}", h.state().status().log);
-    h.get_by_label("Login").click();
-    h.run_steps(3);
-    let name = h.get_by_role_and_label(Role::TextInput, "User name");
-    name.focus();
-    name.type_text(USER);
-    h.run_steps(2);
-    let password = h.get_by_role_and_label(Role::PasswordInput, "Password");
-    password.focus();
-    password.type_text(PASSWORD);
-    h.run_steps(2);
-    h.get_by_label("Log in").click();
+    app_setup::log_in(&mut h, USER, PASSWORD);
     run_until(&mut h, "login", Duration::from_secs(30), |a| {
         a.session().is_some()
     });
