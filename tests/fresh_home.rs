@@ -6,6 +6,7 @@
 
 #[path = "common/app.rs"]
 mod app_setup;
+use app_setup::run_until;
 
 use egui_kittest::Harness;
 use egui_kittest::kittest::Queryable;
@@ -155,26 +156,6 @@ fn the_headless_commands_run_a_batch_to_the_end_from_an_empty_home() {
         wells.len(),
         started.elapsed().as_secs_f64()
     );
-}
-
-/// Step the UI with short sleeps until `done` holds.
-fn run_until(
-    h: &mut Harness<'_, MicroinjectApp>,
-    what: &str,
-    timeout: Duration,
-    done: impl Fn(&MicroinjectApp) -> bool,
-) {
-    let started = Instant::now();
-    while !done(h.state()) {
-        assert!(
-            started.elapsed() < timeout,
-            "timed out waiting for: {what}; log: {:?}",
-            h.state().status().log
-        );
-        std::thread::sleep(Duration::from_millis(20));
-        h.step();
-    }
-    h.run_steps(2);
 }
 
 fn log_in(h: &mut Harness<'_, MicroinjectApp>) {

@@ -6,6 +6,7 @@
 
 #[path = "common/app.rs"]
 mod app_setup;
+use app_setup::run_until;
 
 use egui::accesskit::Role;
 use egui_kittest::Harness;
@@ -85,28 +86,6 @@ fn logged_in_app(options: &AppOptions) -> Harness<'static, MicroinjectApp> {
         r.stage.is_some() && r.needle.is_some()
     });
     h
-}
-
-/// Step the UI with short sleeps until `done` holds; fail after `timeout` with the log.
-fn run_until(
-    h: &mut Harness<'_, MicroinjectApp>,
-    what: &str,
-    timeout: Duration,
-    done: impl Fn(&MicroinjectApp) -> bool,
-) -> Duration {
-    let started = Instant::now();
-    while !done(h.state()) {
-        assert!(
-            started.elapsed() < timeout,
-            "timed out after {timeout:?} waiting for: {what}; log: {:?}",
-            h.state().status().log
-        );
-        std::thread::sleep(Duration::from_millis(5));
-        h.step();
-    }
-    let took = started.elapsed();
-    h.run_steps(2);
-    took
 }
 
 fn reports(h: &Harness<'_, MicroinjectApp>) -> DeviceReports {

@@ -160,3 +160,26 @@ pub fn save(h: &mut Harness<'_, MicroinjectApp>, name: &str) {
         .len();
     assert!(written > 20_000, "{name} is only {written} bytes");
 }
+
+/// Step the UI with short sleeps until `done` holds and return how long that took; fail after
+/// `timeout` with the running-status log.
+pub fn run_until(
+    h: &mut Harness<'_, MicroinjectApp>,
+    what: &str,
+    timeout: Duration,
+    done: impl Fn(&MicroinjectApp) -> bool,
+) -> Duration {
+    let started = Instant::now();
+    while !done(h.state()) {
+        assert!(
+            started.elapsed() < timeout,
+            "timed out after {timeout:?} waiting for: {what}; log: {:?}",
+            h.state().status().log
+        );
+        std::thread::sleep(Duration::from_millis(5));
+        h.step();
+    }
+    let took = started.elapsed();
+    h.run_steps(2);
+    took
+}
