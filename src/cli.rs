@@ -221,9 +221,15 @@ pub struct ReplayArgs {
     /// Folder for the result overlay of each image.
     #[arg(long)]
     pub overlays: Option<PathBuf>,
-    /// Pipeline parameters (TOML); the defaults when omitted.
+    /// Pipeline parameters (TOML); the defaults when omitted. For `yolk` with labels, its
+    /// `um_per_px` also gives the report's centre errors in µm.
     #[arg(long)]
     pub config: Option<PathBuf>,
+    /// Hand labels of the yolks (JSON lines, `assets/real-labels/README.md`) for `yolk`: prints
+    /// a report and writes it as JSON next to `--out`; default `labels.jsonl` in the input
+    /// folder when there is one.
+    #[arg(long)]
+    pub labels: Option<PathBuf>,
 }
 
 /// Run the parsed command line.
@@ -317,6 +323,13 @@ fn run_replay(args: &ReplayArgs) -> anyhow::Result<()> {
         Some(path) => crate::vision::zebrafish::YolkParams::load(path)?,
         None => crate::vision::zebrafish::YolkParams::default(),
     };
+    let labels_path = args.labels.clone().or_else(|| {
+        let beside = args.input.join(crate::replay::labels::LABELS_FILE);
+        beside.is_file().then_some(beside)
+    });
+    let labels = labels_path
+        .map(|p| crate::replay::labels::read_labels(&p))
+        .transpose()?;
     let bar = indicatif::ProgressBar::new(0).with_style(indicatif::ProgressStyle::with_template(
         "{bar:40} {pos}/{len} images, {eta} left",
     )?);
@@ -333,6 +346,24 @@ fn run_replay(args: &ReplayArgs) -> anyhow::Result<()> {
     bar.finish_and_clear();
     let summary = crate::replay::yolk::summarize(&records);
     println!("{summary}");
+    if let Some(labels) = &labels {
+        use crate::replay::report::{LabelledRun, report_path, yolk_report};
+        let set = std::fs::canonicalize(&args.input)
+            .ok()
+            .and_then(|p| p.file_name().map(|n| n.to_string_lossy().into_owned()))
+            .unwrap_or_else(|| args.input.display().to_string());
+        let run = LabelledRun {
+            set: &set,
+            records: &records,
+            labels,
+        };
+        let um_per_px = args.config.as_ref().map(|_| params.um_per_px);
+        let report = yolk_report(&[run], um_per_px);
+        print!("{}", report.table());
+        let path = report_path(&args.out);
+        report.write_json(&path)?;
+        println!("report written to {}", path.display());
+    }
     Ok(())
 }
 

@@ -32,6 +32,10 @@ pub enum Command {
     ShowLive,
     /// Choose the picture folder with a dialog.
     BrowseFolder,
+    /// Read the yolk labels (`labels.jsonl`) of this picture folder.
+    ReadYolkLabels(PathBuf),
+    /// Write one picture's yolk label into this labels file.
+    SaveYolkLabel(PathBuf, Box<crate::replay::labels::YolkLabel>),
     /// Move the microscope focus, µm from the agarose surface (where a driver can).
     SetFocus(f64),
     /// Switch the (simulated) illumination.

@@ -186,6 +186,25 @@ impl MicroinjectApp {
                     self.pictures.refresh();
                     self.image.source = ViewSource::Snapped(path);
                 }
+                Background::YolkLabels { folder, read } => {
+                    self.pictures.labelling.read_done(&folder, read)
+                }
+                Background::YolkLabelSaved {
+                    folder,
+                    file,
+                    saved,
+                } => {
+                    match &saved {
+                        Ok(labels) => self.status.push(
+                            LogLevel::Info,
+                            format!("Yolk label of {file} saved to {}", labels.path.display()),
+                        ),
+                        Err(e) => self
+                            .status
+                            .push(LogLevel::Error, format!("Yolk label of {file}: {e}")),
+                    }
+                    self.pictures.labelling.save_done(&folder, &file, saved);
+                }
                 Background::Note(Ok(words)) => self.status.push(LogLevel::Info, words),
                 Background::Note(Err(e)) => self.status.push(LogLevel::Error, e),
                 Background::Inspected {

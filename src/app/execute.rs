@@ -60,6 +60,8 @@ impl MicroinjectApp {
             Command::ShowPicture(path) => self.load_picture(path),
             Command::ShowLive => self.image.go_live(),
             Command::BrowseFolder => self.browse_folder(),
+            Command::ReadYolkLabels(folder) => self.read_yolk_labels(folder, ctx),
+            Command::SaveYolkLabel(path, label) => self.save_yolk_label(path, *label, ctx),
             Command::SetFocus(z) if logged_in => {
                 if let Some(m) = self.rig.as_ref().and_then(|r| r.microscope.as_ref()) {
                     m.set_focus_um(z);
@@ -291,6 +293,39 @@ impl MicroinjectApp {
         std::thread::spawn(move || {
             let image = load_image(&path);
             let _ = tx.send(Background::Picture(path, image));
+        });
+    }
+
+    /// Read a picture folder's `labels.jsonl` in the background.
+    fn read_yolk_labels(&mut self, folder: PathBuf, ctx: &egui::Context) {
+        let (tx, ctx) = (self.background.0.clone(), ctx.clone());
+        std::thread::spawn(move || {
+            let read =
+                crate::replay::labels::read_folder_labels(&folder).map_err(|e| e.to_string());
+            let _ = tx.send(Background::YolkLabels { folder, read });
+            ctx.request_repaint();
+        });
+    }
+
+    /// Write one picture's yolk label into the labels file at `path` in the background (the
+    /// file is refused, untouched, when it has a line that cannot be read).
+    fn save_yolk_label(
+        &mut self,
+        path: PathBuf,
+        label: crate::replay::labels::YolkLabel,
+        ctx: &egui::Context,
+    ) {
+        let (tx, ctx) = (self.background.0.clone(), ctx.clone());
+        std::thread::spawn(move || {
+            let saved = crate::replay::labels::save_label(&path, &label).map_err(|e| e.to_string());
+            let folder = path.parent().map(Path::to_path_buf).unwrap_or_default();
+            let file = label.file;
+            let _ = tx.send(Background::YolkLabelSaved {
+                folder,
+                file,
+                saved,
+            });
+            ctx.request_repaint();
         });
     }
 

@@ -1,8 +1,9 @@
 //! Region 5 of seed 001 Fig. 3a: the large live view with overlays, and six small windows for
 //! the vision pipeline's steps (Fig. 1a ii–viii).
 
+use super::yolk_labels::YolkLabelling;
 use egui::{Color32, ColorImage, Pos2, Rect, Stroke, TextureHandle, TextureOptions, Ui, Vec2};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 /// The names of the six step windows, in pipeline order (seed 001 Fig. 1a).
 pub const STEP_NAMES: [&str; 6] = [
@@ -43,6 +44,30 @@ pub struct DetectionOverlay {
     pub reason: Option<String>,
 }
 
+/// Where the large view draws its image: the image's rectangle on screen and the screen points
+/// per image pixel. Image px have pixel centres at integer coordinates (the top-left pixel's
+/// centre is (0, 0)), as the detector and the labels files have them.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ViewTransform {
+    /// The image on screen.
+    pub rect: Rect,
+    /// Screen points per image pixel.
+    pub scale: f32,
+}
+
+impl ViewTransform {
+    /// The screen position of image px `p`.
+    pub fn screen_from_image_px(&self, p: [f64; 2]) -> Pos2 {
+        self.rect.min + (Vec2::new(p[0] as f32, p[1] as f32) + Vec2::splat(0.5)) * self.scale
+    }
+
+    /// The image px under screen position `p`.
+    pub fn image_px_from_screen(&self, p: Pos2) -> [f64; 2] {
+        let v = (p - self.rect.min) / self.scale - Vec2::splat(0.5);
+        [f64::from(v.x), f64::from(v.y)]
+    }
+}
+
 /// Region 5: the large view and the step windows.
 pub struct ImageDisplay {
     /// What the large view shows.
@@ -57,6 +82,7 @@ pub struct ImageDisplay {
     texture: Option<TextureHandle>,
     image_size: [usize; 2],
     steps: [Option<TextureHandle>; 6],
+    view: Option<ViewTransform>,
 }
 
 impl Default for ImageDisplay {
@@ -69,6 +95,7 @@ impl Default for ImageDisplay {
             texture: None,
             image_size: [0, 0],
             steps: Default::default(),
+            view: None,
         }
     }
 }
@@ -111,26 +138,58 @@ impl ImageDisplay {
         }
     }
 
+    /// Where the large view drew its image in the last frame.
+    pub fn view(&self) -> Option<ViewTransform> {
+        self.view
+    }
+
+    /// The picture file shown (from the picture list or a snap), if any.
+    pub fn picture(&self) -> Option<&Path> {
+        match &self.source {
+            ViewSource::Snapped(p) | ViewSource::Picture(p) => Some(p),
+            ViewSource::Empty | ViewSource::Live | ViewSource::Frozen => None,
+        }
+    }
+
     /// True once the step windows show a recognition.
     pub fn has_steps(&self) -> bool {
         self.steps.iter().all(Option::is_some)
     }
 
     /// Draw the large view (filling the space left above the step strip) and the step windows;
-    /// a still image offers "Back to live".
-    pub fn ui(&mut self, ui: &mut Ui, commands: &mut Vec<super::command::Command>) {
+    /// a still image offers "Back to live". A picture shows its yolk label, and takes the
+    /// label's clicks and drags while `labelling` is on.
+    pub fn ui(
+        &mut self,
+        ui: &mut Ui,
+        labelling: &mut YolkLabelling,
+        commands: &mut Vec<super::command::Command>,
+    ) {
         if !matches!(self.source, ViewSource::Live | ViewSource::Empty)
             && ui.small_button("Back to live").clicked()
         {
             commands.push(super::command::Command::ShowLive);
         }
+        let picture = self.picture().map(Path::to_path_buf);
+        let labelling_here = labelling.on && picture.is_some();
+        if let (Some(p), true) = (&picture, labelling_here) {
+            labelling.strip_ui(ui, p, commands);
+        }
         let strip_h = 130.0;
         let avail = ui.available_size();
-        let (large, _) = ui.allocate_exact_size(
+        let sense = if labelling_here {
+            egui::Sense::click_and_drag()
+        } else {
+            egui::Sense::hover()
+        };
+        let (large, response) = ui.allocate_exact_size(
             Vec2::new(avail.x, (avail.y - strip_h - 8.0).max(100.0)),
-            egui::Sense::hover(),
+            sense,
         );
-        self.large_view_ui(ui, large);
+        self.view = self.large_view_ui(ui, large);
+        if let (Some(p), Some(view)) = (&picture, self.view) {
+            labelling.view_ui(ui, &response, view, p, self.overlay.as_ref());
+        }
         ui.add_space(4.0);
         ui.horizontal(|ui| {
             let w = ((ui.available_width() - 6.0 * 8.0) / 6.0).max(40.0);
@@ -140,7 +199,7 @@ impl ImageDisplay {
         });
     }
 
-    fn large_view_ui(&self, ui: &Ui, area: Rect) {
+    fn large_view_ui(&self, ui: &Ui, area: Rect) -> Option<ViewTransform> {
         let painter = ui.painter_at(area);
         painter.rect_filled(area, 2.0, Color32::from_gray(20));
         let Some(texture) = &self.texture else {
@@ -151,22 +210,23 @@ impl ImageDisplay {
                 egui::FontId::proportional(18.0),
                 Color32::GRAY,
             );
-            return;
+            return None;
         };
         let [w, h] = self.image_size;
         let scale = (area.width() / w as f32).min(area.height() / h as f32);
         let rect = Rect::from_center_size(area.center(), Vec2::new(w as f32, h as f32) * scale);
+        let view = ViewTransform { rect, scale };
         egui::Image::from_texture((texture.id(), rect.size())).paint_at(ui, rect);
         overlay(&painter, rect, scale, self.um_per_px);
         if let Some(marks) = &self.overlay {
-            detection_ui(&painter, rect, scale, marks);
+            detection_ui(&painter, view, marks);
         }
         if let (Some(c), ViewSource::Live) = (self.run_target_px, &self.source) {
             let marks = DetectionOverlay {
                 target: Some((c, 12.0 / scale as f64)),
                 ..DetectionOverlay::default()
             };
-            detection_ui(&painter, rect, scale, &marks);
+            detection_ui(&painter, view, &marks);
         }
         painter.text(
             rect.left_top() + Vec2::new(8.0, 6.0),
@@ -175,6 +235,7 @@ impl ImageDisplay {
             egui::FontId::proportional(14.0),
             Color32::from_rgb(255, 230, 120),
         );
+        Some(view)
     }
 }
 
@@ -203,11 +264,13 @@ fn overlay(painter: &egui::Painter, rect: Rect, scale: f32, um_per_px: Option<f6
 }
 
 /// Draw the recognition marks, mapping image px to screen (seed 001 Fig. 1a-viii colours).
-fn detection_ui(painter: &egui::Painter, rect: Rect, scale: f32, marks: &DetectionOverlay) {
-    let at = |p: [f64; 2]| rect.min + Vec2::new(p[0] as f32, p[1] as f32) * scale;
+fn detection_ui(painter: &egui::Painter, view: ViewTransform, marks: &DetectionOverlay) {
+    let (rect, scale) = (view.rect, view.scale);
+    let at = |p: [f64; 2]| view.screen_from_image_px(p);
     if let Some([x, y, w, h]) = marks.roi {
+        // The box's corner is the outer corner of its first pixel.
         let r = Rect::from_min_size(
-            at([x as f64, y as f64]),
+            at([f64::from(x) - 0.5, f64::from(y) - 0.5]),
             Vec2::new(w as f32, h as f32) * scale,
         );
         painter.rect_stroke(
@@ -283,4 +346,28 @@ fn step_window_ui(ui: &mut Ui, name: &str, step: Option<&TextureHandle>, size: V
             }
         }
     });
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn image_px_have_pixel_centres_at_integer_coordinates() {
+        let view = ViewTransform {
+            rect: Rect::from_min_size(Pos2::new(100.0, 50.0), Vec2::new(536.0, 448.0)),
+            scale: 2.0,
+        };
+        assert_eq!(
+            view.screen_from_image_px([0.0, 0.0]),
+            Pos2::new(101.0, 51.0)
+        );
+        assert_eq!(
+            view.image_px_from_screen(Pos2::new(100.0, 50.0)),
+            [-0.5, -0.5]
+        );
+        let p = [136.5, 132.0];
+        let back = view.image_px_from_screen(view.screen_from_image_px(p));
+        assert!((back[0] - p[0]).abs() < 1e-4 && (back[1] - p[1]).abs() < 1e-4);
+    }
 }

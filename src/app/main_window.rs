@@ -50,6 +50,17 @@ pub(super) enum Background {
     Saved(Result<PathBuf, String>),
     /// A journal operation's result in the operator's words.
     Note(Result<String, String>),
+    /// The yolk labels of a picture folder were read.
+    YolkLabels {
+        folder: PathBuf,
+        read: Result<crate::replay::labels::Labels, String>,
+    },
+    /// A picture's yolk label was saved (the labels file now), or why not.
+    YolkLabelSaved {
+        folder: PathBuf,
+        file: String,
+        saved: Result<crate::replay::labels::Labels, String>,
+    },
     /// The operator's inspection of an injected groove was recorded.
     Inspected {
         run: crate::store::RunId,
@@ -419,7 +430,8 @@ impl MicroinjectApp {
                         .show(ui, |ui| pictures.ui(ui, commands));
                 });
             });
-        egui::CentralPanel::default().show(ui, |ui| image.ui(ui, commands));
+        egui::CentralPanel::default()
+            .show(ui, |ui| image.ui(ui, &mut pictures.labelling, commands));
     }
 }
 

@@ -20,5 +20,6 @@ pub mod run_metrics;
 pub mod running_status;
 pub mod users_window;
 pub mod vision_parameters;
+pub mod yolk_labels;
 
 pub use main_window::{AppOptions, MicroinjectApp};

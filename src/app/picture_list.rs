@@ -1,7 +1,9 @@
 //! Region 4 of seed 001 Fig. 3a: the picture list — images in a folder the operator picks; a
-//! click shows one in the image display.
+//! click shows one in the image display. With "Label yolks" ([`super::yolk_labels`]) the list
+//! marks the pictures that have a line in the folder's `labels.jsonl`.
 
 use super::command::Command;
+use super::yolk_labels::YolkLabelling;
 use egui::Ui;
 use std::path::{Path, PathBuf};
 
@@ -19,6 +21,8 @@ pub struct PictureList {
     pub selected: Option<PathBuf>,
     /// Why the folder could not be listed.
     pub error: Option<String>,
+    /// The yolk labels of the folder and the labelling mode.
+    pub labelling: YolkLabelling,
     folder_text: String,
 }
 
@@ -42,8 +46,9 @@ impl PictureList {
         self.refresh();
     }
 
-    /// Re-read the folder.
+    /// Re-read the folder (and, on a worker, its labels).
     pub fn refresh(&mut self) {
+        self.labelling.reload(&self.folder);
         match list_images(&self.folder) {
             Ok(files) => {
                 self.files = files;
@@ -84,6 +89,13 @@ impl PictureList {
         if self.files.is_empty() && self.error.is_none() {
             ui.weak("No images in this folder yet (Snap adds one).");
         }
+        let labelled = self
+            .files
+            .iter()
+            .filter(|f| self.labelling.mark(f).is_some())
+            .count();
+        self.labelling
+            .toggle_ui(ui, labelled, self.files.len(), commands);
         egui::ScrollArea::vertical()
             .id_salt("picture_list")
             .max_height(220.0)
@@ -94,7 +106,11 @@ impl PictureList {
                         .map(|n| n.to_string_lossy())
                         .unwrap_or_default();
                     let selected = self.selected.as_ref() == Some(file);
-                    if ui.selectable_label(selected, name.as_ref()).clicked() {
+                    let text = match self.labelling.mark(file) {
+                        Some(mark) => format!("{name}  [{mark}]"),
+                        None => name.into_owned(),
+                    };
+                    if ui.selectable_label(selected, text).clicked() {
                         commands.push(Command::ShowPicture(file.clone()));
                     }
                 }
