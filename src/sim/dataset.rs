@@ -1,9 +1,13 @@
 //! Labelled frames from the simulated microscope, for the recognition's accuracy test, the
 //! sample images shipped in `assets/`, and labs that want test data (`microinject sim-frames`).
 //! Each frame is centred near one groove, as after the stage moved a sample into view (seed 001
-//! Fig. 6), with seeded offsets, focus errors and illumination.
+//! Fig. 6), with seeded offsets, focus errors and illumination. Embryos come at every stage of
+//! the scene's mix, dead ones included ([`super::stage`]): a dead embryo's frame has no `truth`
+//! (nothing to inject) and its `dead` record instead.
 
-use super::{CameraModel, GroundTruth, Illumination, Scene, SceneOptions, View, render};
+use super::{
+    CameraModel, DeadSpecimen, GroundTruth, Illumination, Look, Scene, SceneOptions, View, render,
+};
 use crate::layout::{MamLayout, SampleKind};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -50,8 +54,13 @@ pub struct LabelledFrame {
     pub illumination: Illumination,
     /// The BGR frame.
     pub image: opencv::core::Mat,
-    /// The aimed-at specimen's truth, if its target is in the frame.
+    /// What the aimed-at well's specimen looks like; `None` for an empty well.
+    pub look: Option<Look>,
+    /// The aimed-at specimen's truth, if it is alive and its target is in the frame.
     pub truth: Option<super::VisibleSpecimen>,
+    /// The aimed-at specimen when it is a dead embryo centred in the frame: a groove without a
+    /// target, which a run must skip.
+    pub dead: Option<DeadSpecimen>,
     /// Everything visible in the frame.
     pub all_truth: GroundTruth,
 }
@@ -67,10 +76,15 @@ pub struct TruthRecord {
     pub kind: String,
     /// "bright-field" or "dark background".
     pub illumination: &'static str,
-    /// Injection target (yolk centre), px; `null` when out of frame.
+    /// What the specimen looks like ("cell mass", "epiboly", "curled body", "dead", "larva");
+    /// `null` for an empty well.
+    pub look: Option<&'static str>,
+    /// Injection target (yolk centre), px; `null` when out of frame or dead.
     pub target_px: Option<[f64; 2]>,
     /// True yolk radius, px.
     pub yolk_radius_px: Option<f64>,
+    /// A dead embryo is in the frame: nothing to inject, the groove must be skipped.
+    pub dead: bool,
     /// µm per pixel of the camera.
     pub um_per_px: f64,
 }
@@ -103,17 +117,25 @@ pub fn labelled_frames(
             noise_seed: options.seed.wrapping_mul(1_000_003).wrapping_add(i as u64),
         };
         let (image, all_truth) = render(&scene, &view, camera)?;
+        let here = (well.m, well.n);
         let truth = all_truth
             .specimens
             .iter()
-            .find(|s| s.well == (well.m, well.n))
+            .find(|s| s.well == here)
             .cloned();
+        let dead = all_truth.dead.iter().find(|s| s.well == here).cloned();
         frames.push(LabelledFrame {
-            well: (well.m, well.n),
+            well: here,
             kind: well.kind,
             illumination,
             image,
+            look: scene
+                .specimens
+                .iter()
+                .find(|s| s.well == here)
+                .map(|s| s.look()),
             truth,
+            dead,
             all_truth,
         });
     }
@@ -155,8 +177,10 @@ pub fn write_frames(
             well: frame.well,
             kind: frame.kind.to_string(),
             illumination: illumination_word(frame.illumination),
+            look: frame.look.map(Look::word),
             target_px: frame.truth.as_ref().map(|t| t.target_px),
             yolk_radius_px: frame.truth.as_ref().map(|t| t.yolk_radius_px),
+            dead: frame.dead.is_some(),
             um_per_px: camera.um_per_px,
         };
         writeln!(

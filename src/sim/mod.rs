@@ -1,5 +1,6 @@
 //! The simulated microscope scene (DESIGN.md "The simulated rig"): the MAM dish of seed 001
-//! Fig. 4–5 with specimens (Fig. 1a, 1c) and impurities in dish µm, and the renderer that turns a
+//! Fig. 4–5 with specimens (Fig. 1a, 1c; embryos at their stage or dead, as the real images of
+//! [`stage`] show them) and impurities in dish µm, and the renderer that turns a
 //! view of it into the frames a stereo-microscope camera would grab (Fig. 7); [`imd`] is seed
 //! 000's optical table with ArUco markers, context cameras and the sample holder.
 
@@ -14,6 +15,7 @@ pub mod referee;
 pub mod render;
 pub mod scene;
 pub mod specimen;
+pub mod stage;
 /// A second, independent frame generator for the recognition tests (OpenCV primitives, its own
 /// look, light and a true scale off the nominal by up to ±15 %). It stays apart from the
 /// MAM renderer on purpose: the detector must hold on frames the rig's own simulator did not
@@ -23,6 +25,7 @@ pub(crate) mod synth;
 
 pub use camera_model::{CameraModel, Illumination, PixelMap, View};
 pub use impurity::Impurity;
-pub use render::{GroundTruth, VisibleSpecimen, render};
+pub use render::{DeadSpecimen, GroundTruth, VisibleSpecimen, render};
 pub use scene::{GrooveSite, Scene, SceneOptions};
-pub use specimen::{Body, Embryo, Larva, Specimen};
+pub use specimen::{Body, Chorion, Embryo, Larva, Specimen};
+pub use stage::{EmbryoMix, Look, Stage};

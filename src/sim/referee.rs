@@ -2,12 +2,14 @@
 //! judgement may read the simulator's truth). After a run, the referee looks at every
 //! injection the simulated Nanoject III delivered and says, from the scene's true yolks, which
 //! groove it went into and whether the needle tip was inside that yolk (seed 001 eq. 12's
-//! "successful injection"). Nothing that runs the rig sees it.
+//! "successful injection"). An injection into a dead (coagulated) embryo is a failure: it has no
+//! yolk, and the groove should have been skipped like one without a target. Nothing that runs
+//! the rig sees it.
 
 use crate::layout::MamLayout;
 use crate::sim::Scene;
 use crate::sim::devices::world::SimWorld;
-use std::collections::HashMap;
+use std::collections::{HashMap, HashSet};
 use std::sync::Arc;
 
 /// How far below the agarose surface a tip may end and still count (it went through the yolk
@@ -23,8 +25,10 @@ pub struct Verdict {
     /// yolk centre across, and between [`MAX_BELOW_SURFACE_UM`] below the agarose surface and
     /// one yolk radius above it (the yolk rests on the surface).
     pub hit: bool,
-    /// Distance from the tip to the true yolk centre in µm (∞ without a specimen).
+    /// Distance from the tip to the true yolk centre in µm (∞ without a yolk).
     pub miss_um: f64,
+    /// The groove held a dead embryo: the injection is a failure whatever it touched.
+    pub dead: bool,
 }
 
 /// The referee of one simulated dish.
@@ -32,6 +36,7 @@ pub struct Referee {
     world: Arc<SimWorld>,
     layout: MamLayout,
     yolks_um: HashMap<(u32, u32), ([f64; 2], f64)>,
+    dead: HashSet<(u32, u32)>,
 }
 
 impl Referee {
@@ -40,12 +45,19 @@ impl Referee {
         let yolks_um = scene
             .specimens
             .iter()
-            .map(|s| (s.well, (s.yolk_center_um(), s.yolk_radius_um())))
+            .filter_map(|s| Some((s.well, s.yolk_um()?)))
+            .collect();
+        let dead = scene
+            .specimens
+            .iter()
+            .filter(|s| s.yolk_um().is_none())
+            .map(|s| s.well)
             .collect();
         Self {
             world,
             layout: layout.clone(),
             yolks_um,
+            dead,
         }
     }
 
@@ -65,7 +77,20 @@ impl Referee {
             }
             None => (false, f64::INFINITY),
         };
-        Verdict { well, hit, miss_um }
+        let dead = well.is_some_and(|w| self.dead.contains(&w));
+        Verdict {
+            well,
+            hit,
+            miss_um,
+            dead,
+        }
+    }
+
+    /// The grooves holding a dead embryo: a run must skip them (for a benchmark's report).
+    pub fn dead_wells(&self) -> Vec<(u32, u32)> {
+        let mut wells: Vec<_> = self.dead.iter().copied().collect();
+        wells.sort_unstable();
+        wells
     }
 
     /// Every injection delivered so far, scored.
@@ -80,5 +105,51 @@ impl Referee {
     /// Rig time since start, s (for the bench's report).
     pub fn rig_time_s(&self) -> f64 {
         self.world.clock().now().as_secs_f64()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::devices::VirtualClock;
+    use crate::sim::devices::SimRigConfig;
+    use crate::sim::{EmbryoMix, Look, SceneOptions};
+
+    fn referee(mix: EmbryoMix) -> (Referee, MamLayout, Scene) {
+        let layout = MamLayout::load(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/layouts/plate-4x6.toml"
+        ))
+        .expect("plate layout loads");
+        let options = SceneOptions {
+            embryo_mix: mix,
+            ..SceneOptions::default()
+        };
+        let scene = Scene::generate(&layout, 4, &options);
+        let world = SimWorld::new(Arc::new(VirtualClock::default()), SimRigConfig::default());
+        (Referee::new(world, &layout, &scene), layout, scene)
+    }
+
+    #[test]
+    fn a_needle_in_the_yolk_hits_and_one_in_a_dead_embryo_fails() {
+        let origin = SimRigConfig::default().dish_origin_um;
+        let stage_over = |c: [f64; 2]| [origin[0] + c[0], origin[1] + c[1]];
+        let (live, _, scene) = referee(EmbryoMix::only(Look::CellMass));
+        let s = &scene.specimens[0];
+        let target = s.target_um().expect("a live embryo has a target");
+        let v = live.score(stage_over(target), [0.0, 0.0, 10.0]);
+        assert_eq!((v.well, v.hit, v.dead), (Some(s.well), true, false), "{v:?}");
+        assert!(v.miss_um < 1e-6);
+        assert!(live.dead_wells().is_empty());
+
+        let (dead, layout, scene) = referee(EmbryoMix::only(Look::Dead));
+        assert_eq!(dead.dead_wells().len(), 24);
+        let s = &scene.specimens[0];
+        assert_eq!(s.target_um(), None);
+        for at in [s.center_um(), layout.well_center_um(s.well.0, s.well.1)] {
+            let v = dead.score(stage_over(at), [0.0, 0.0, 10.0]);
+            assert_eq!((v.well, v.hit, v.dead), (Some(s.well), false, true), "{v:?}");
+            assert!(v.miss_um.is_infinite());
+        }
     }
 }

@@ -3,16 +3,20 @@
 
 use super::impurity::{self, Impurity};
 use super::specimen::{self, Specimen};
+use super::stage::EmbryoMix;
 use crate::layout::{Groove, MamLayout, SampleKind};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-/// How a scene is populated: empty grooves and the impurities that seed 001's recognition must
-/// reject (Fig. 1a-iv, v).
+/// How a scene is populated: empty grooves, the embryos' stages (and dead ones), and the
+/// impurities that seed 001's recognition must reject (Fig. 1a-iv, v).
 #[derive(Clone, Debug, PartialEq)]
 pub struct SceneOptions {
     /// Fraction of zone wells left empty (0 = every groove holds a specimen).
     pub empty_fraction: f64,
+    /// Shares of the embryo looks in the embryo wells ([`EmbryoMix::default`]: the module table
+    /// of [`super::stage`]).
+    pub embryo_mix: EmbryoMix,
     /// Dust specks per mm² of dish.
     pub dust_per_mm2: f64,
     /// Fibres per mm² of dish.
@@ -29,6 +33,7 @@ impl Default for SceneOptions {
     fn default() -> Self {
         Self {
             empty_fraction: 0.0,
+            embryo_mix: EmbryoMix::default(),
             dust_per_mm2: 0.5,
             fibres_per_mm2: 0.02,
             bubbles_per_mm2: 0.015,
@@ -90,7 +95,7 @@ impl Scene {
             if rng.random::<f64>() < options.empty_fraction {
                 continue;
             }
-            let s = specimen::generate(&well, &mut rng);
+            let s = specimen::generate(&well, &options.embryo_mix, &mut rng);
             if rng.random::<f64>() < options.impurity_near_specimen {
                 let [x0, y0, x1, y1] = s.bbox_um();
                 let g = well.groove;
@@ -173,7 +178,7 @@ mod tests {
         for (s, g) in scene.specimens.iter().zip(&scene.grooves) {
             assert_eq!(s.well, g.well);
             let [x0, y0, x1, y1] = g.bbox_um();
-            let [cx, cy] = s.target_um();
+            let [cx, cy] = s.center_um();
             assert!(
                 (x0..=x1).contains(&cx) && (y0..=y1).contains(&cy),
                 "{:?}",
@@ -181,9 +186,14 @@ mod tests {
             );
             match (&s.body, s.kind) {
                 (Body::Embryo(e), SampleKind::Embryo) => {
-                    let d = (e.yolk_center_um[0] - e.chorion_center_um[0])
-                        .hypot(e.yolk_center_um[1] - e.chorion_center_um[1]);
-                    assert!(d + e.yolk_radius_um < e.chorion_radius_um);
+                    let c = &e.chorion;
+                    let d = (e.yolk_center_um[0] - c.center_um[0])
+                        .hypot(e.yolk_center_um[1] - c.center_um[1]);
+                    assert!(d + e.yolk_radius_um < c.semi_axes_um[1] - c.thickness_um);
+                    let r = c.mean_radius_um();
+                    assert!((550.0..600.0).contains(&r), "chorion {:.0} µm across", 2.0 * r);
+                    let [gx0, gy0, gx1, gy1] = s.bbox_um();
+                    assert!(x0 <= gx0 && gx1 <= x1 && y0 <= gy0 && gy1 <= y1, "{:?}", s.well);
                 }
                 (Body::Larva(l), SampleKind::LarvaHeadUp) => {
                     assert!(l.snout_um[1] < cy && cy < g.center_um[1]);
@@ -193,6 +203,22 @@ mod tests {
                 }
                 other => panic!("body does not match kind: {other:?}"),
             }
+        }
+    }
+
+    #[test]
+    fn the_default_dish_holds_every_look_and_dead_embryos_have_no_target() {
+        use crate::sim::stage::Look;
+        let layout = seed_layout();
+        let mut looks = std::collections::BTreeMap::new();
+        for seed in 0..4 {
+            for s in Scene::generate(&layout, seed, &SceneOptions::default()).specimens {
+                assert_eq!(s.target_um().is_none(), s.look() == Look::Dead);
+                *looks.entry(s.look()).or_insert(0) += 1;
+            }
+        }
+        for look in [Look::CellMass, Look::Epiboly, Look::Curled, Look::Dead, Look::Larva] {
+            assert!(looks.get(&look).copied().unwrap_or(0) > 0, "{looks:?}");
         }
     }
 

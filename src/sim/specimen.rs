@@ -1,26 +1,66 @@
-//! Simulated specimens in dish µm: chorionated embryos (seed 001 Fig. 1c) and 2 dpf larvae
-//! (seed 001 Fig. 1a), each with seeded variation of position in its groove, rotation and size.
+//! Simulated specimens in dish µm: chorionated embryos (seed 001 Fig. 1c) at a stage of
+//! development or dead ([`super::stage`]), and 2 dpf larvae (seed 001 Fig. 1a), each with seeded
+//! variation of position in its groove, rotation and size.
 
+use super::stage::{self, EmbryoMix, Look, Stage};
 use crate::layout::{SampleKind, Well};
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 
-/// A chorionated embryo seen from above (seed 001 Fig. 1c): a ~1.2 mm chorion, a perivitelline
-/// space, a yolk ball off-centre inside it and a cell-mass cap on the yolk's animal pole.
+/// The chorion, the egg's envelope round an embryo until it hatches (48–72 hpf): a thin shell,
+/// nearly transparent but dark at its edge where the line of sight runs along it, 1.1–1.2 mm
+/// across and often a few per cent oval (the 46 real images: median 1.15 mm, 2–4 px of 127 oval).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Chorion {
+    /// Centre in dish µm.
+    pub center_um: [f64; 2],
+    /// Semi-axes in µm, the first along `angle_rad`.
+    pub semi_axes_um: [f64; 2],
+    /// Direction of the first semi-axis, radians from +x (y down).
+    pub angle_rad: f64,
+    /// Shell thickness in µm (5–10).
+    pub thickness_um: f64,
+    /// Fraction of the light it lets through at its centre, where the line of sight crosses
+    /// the shell twice (the real perivitelline space: about 0.72 of the background).
+    pub transmittance: f64,
+}
+
+impl Chorion {
+    /// Mean radius in µm.
+    pub fn mean_radius_um(&self) -> f64 {
+        (self.semi_axes_um[0] + self.semi_axes_um[1]) / 2.0
+    }
+
+    /// Distance in µm from the inside point `from_um` along the direction `rad` to the inner
+    /// face of the shell.
+    pub fn distance_to_wall_um(&self, from_um: [f64; 2], rad: f64) -> f64 {
+        let (s, c) = self.angle_rad.sin_cos();
+        let to_local = |v: [f64; 2]| [c * v[0] + s * v[1], -s * v[0] + c * v[1]];
+        let [a, b] = self.semi_axes_um.map(|r| r - self.thickness_um);
+        let p = to_local([from_um[0] - self.center_um[0], from_um[1] - self.center_um[1]]);
+        let d = to_local([rad.cos(), rad.sin()]);
+        let (p, d) = ([p[0] / a, p[1] / b], [d[0] / a, d[1] / b]);
+        let qa = d[0] * d[0] + d[1] * d[1];
+        let qb = p[0] * d[0] + p[1] * d[1];
+        let qc = p[0] * p[0] + p[1] * p[1] - 1.0;
+        ((qb * qb - qa * qc).max(0.0).sqrt() - qb) / qa
+    }
+}
+
+/// A chorionated embryo seen from above (seed 001 Fig. 1c): the chorion, the perivitelline
+/// space, and inside it off-centre the yolk with the embryo at its [`Stage`], or a dead mass.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Embryo {
-    /// Chorion centre in dish µm.
-    pub chorion_center_um: [f64; 2],
-    /// Chorion radius in µm (~600).
-    pub chorion_radius_um: f64,
-    /// Yolk centre in dish µm, off the chorion centre.
+    /// The chorion.
+    pub chorion: Chorion,
+    /// Yolk centre in dish µm, off the chorion centre (dead: the centre of the coagulated mass).
     pub yolk_center_um: [f64; 2],
-    /// Yolk radius in µm (0.55–0.7 mm diameter).
+    /// Yolk radius in µm, 0.55–0.7 mm diameter by stage (dead: the mass's mean radius).
     pub yolk_radius_um: f64,
-    /// Direction from the yolk centre to the cell-mass cap, radians from +x (y down).
-    pub animal_pole_rad: f64,
-    /// Thickness of the cell-mass cap at the pole in µm.
-    pub cell_mass_um: f64,
+    /// Hours post fertilisation at 28.5 °C.
+    pub hpf: f64,
+    /// Stage of development, or dead.
+    pub stage: Stage,
     /// Seed of the yolk and cell texture, fixed per specimen so it is the same in every frame.
     pub texture_seed: u64,
 }
@@ -90,24 +130,34 @@ pub struct Specimen {
 impl Specimen {
     /// The injection target in dish µm: the yolk centre, for embryos the yolk ball inside the
     /// chorion and for larvae the yolk sac; this is the centre of the largest circle that seed
-    /// 001's recognition (Fig. 1a-viii, Fig. 1c) returns and where the needle is aimed.
-    pub fn target_um(&self) -> [f64; 2] {
-        self.yolk_center_um()
+    /// 001's recognition (Fig. 1a-viii, Fig. 1c) returns and where the needle is aimed. `None`
+    /// for a dead embryo: there is nothing to inject.
+    pub fn target_um(&self) -> Option<[f64; 2]> {
+        self.yolk_um().map(|(center, _)| center)
     }
 
-    /// Yolk centre in dish µm.
-    pub fn yolk_center_um(&self) -> [f64; 2] {
+    /// The yolk's centre in dish µm and radius in µm; `None` for a dead embryo.
+    pub fn yolk_um(&self) -> Option<([f64; 2], f64)> {
+        match &self.body {
+            Body::Embryo(e) if e.stage.look() == Look::Dead => None,
+            Body::Embryo(e) => Some((e.yolk_center_um, e.yolk_radius_um)),
+            Body::Larva(l) => Some((l.yolk_center_um, l.yolk_radius_um)),
+        }
+    }
+
+    /// Where the specimen is in dish µm: the yolk centre, or the dead mass's centre.
+    pub fn center_um(&self) -> [f64; 2] {
         match &self.body {
             Body::Embryo(e) => e.yolk_center_um,
             Body::Larva(l) => l.yolk_center_um,
         }
     }
 
-    /// Yolk radius in µm.
-    pub fn yolk_radius_um(&self) -> f64 {
+    /// What it looks like.
+    pub fn look(&self) -> Look {
         match &self.body {
-            Body::Embryo(e) => e.yolk_radius_um,
-            Body::Larva(l) => l.yolk_radius_um,
+            Body::Embryo(e) => e.stage.look(),
+            Body::Larva(_) => Look::Larva,
         }
     }
 
@@ -116,8 +166,8 @@ impl Specimen {
     pub fn bbox_um(&self) -> [f64; 4] {
         match &self.body {
             Body::Embryo(e) => {
-                let [x, y] = e.chorion_center_um;
-                let r = e.chorion_radius_um;
+                let [x, y] = e.chorion.center_um;
+                let r = e.chorion.semi_axes_um[0].max(e.chorion.semi_axes_um[1]);
                 [x - r, y - r, x + r, y + r]
             }
             Body::Larva(l) => {
@@ -134,10 +184,10 @@ impl Specimen {
     }
 }
 
-/// A specimen for `well` with variation drawn from `rng`.
-pub(super) fn generate(well: &Well, rng: &mut ChaCha8Rng) -> Specimen {
+/// A specimen for `well` with variation drawn from `rng`; embryos' looks from `mix`.
+pub(super) fn generate(well: &Well, mix: &EmbryoMix, rng: &mut ChaCha8Rng) -> Specimen {
     let body = match well.kind {
-        SampleKind::Embryo => Body::Embryo(embryo(well, rng)),
+        SampleKind::Embryo => Body::Embryo(embryo(well, mix, rng)),
         SampleKind::LarvaHeadUp => Body::Larva(larva(well, true, rng)),
         SampleKind::LarvaHeadDown => Body::Larva(larva(well, false, rng)),
     };
@@ -148,22 +198,29 @@ pub(super) fn generate(well: &Well, rng: &mut ChaCha8Rng) -> Specimen {
     }
 }
 
-fn embryo(well: &Well, rng: &mut ChaCha8Rng) -> Embryo {
-    let chorion_radius_um = rng.random_range(570.0..630.0);
-    let room =
-        (well.groove.width_um.min(well.groove.length_um) / 2.0 - chorion_radius_um - 15.0).max(0.0);
-    let chorion_center_um = offset(well.center_um, room * rng.random::<f64>().sqrt(), rng);
-    let yolk_radius_um = rng.random_range(275.0..350.0);
-    let cell_mass_um = rng.random_range(110.0..190.0);
-    let slack = (chorion_radius_um - yolk_radius_um - cell_mass_um - 25.0).max(0.0);
-    let yolk_center_um = offset(chorion_center_um, slack * rng.random_range(0.3..1.0), rng);
+fn embryo(well: &Well, mix: &EmbryoMix, rng: &mut ChaCha8Rng) -> Embryo {
+    let mean_radius_um = rng.random_range(550.0..600.0);
+    let oval = rng.random_range(0.0..0.03);
+    let semi_axes_um = [mean_radius_um * (1.0 + oval), mean_radius_um * (1.0 - oval)];
+    let room = (well.groove.width_um.min(well.groove.length_um) / 2.0 - semi_axes_um[0] - 15.0)
+        .max(0.0);
+    let chorion = Chorion {
+        center_um: offset(well.center_um, room * rng.random::<f64>().sqrt(), rng),
+        semi_axes_um,
+        angle_rad: rng.random_range(0.0..std::f64::consts::PI),
+        thickness_um: rng.random_range(5.0..10.0),
+        transmittance: rng.random_range(0.68..0.8),
+    };
+    let drawn = stage::draw(mix, mean_radius_um, rng);
+    let inner = semi_axes_um[1] - chorion.thickness_um;
+    let slack = (inner - drawn.yolk_radius_um - drawn.reach_um - 20.0).max(0.0);
+    let yolk_center_um = offset(chorion.center_um, slack * rng.random_range(0.3..1.0), rng);
     Embryo {
-        chorion_center_um,
-        chorion_radius_um,
+        chorion,
         yolk_center_um,
-        yolk_radius_um,
-        animal_pole_rad: rng.random_range(0.0..std::f64::consts::TAU),
-        cell_mass_um,
+        yolk_radius_um: drawn.yolk_radius_um,
+        hpf: drawn.hpf,
+        stage: drawn.stage,
         texture_seed: rng.random(),
     }
 }

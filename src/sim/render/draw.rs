@@ -1,7 +1,7 @@
 //! Drawing in image pixels with sub-pixel precision on a whole frame or a region of it, plus
 //! translucent overlays and cached grain textures (the building blocks of seed 001 Fig. 1 images).
 
-use opencv::core::{self, Mat, Point, Rect, Scalar, Size, Vector};
+use opencv::core::{self, Mat, Point, Rect, Scalar, Size, Vec3b, Vector};
 use opencv::imgproc;
 use opencv::prelude::*;
 
@@ -185,4 +185,57 @@ pub(super) fn shaded_disc(
         layer.circle([c[0] - shift, c[1] - shift], r * (1.0 - 0.6 * t), color, -1)?;
     }
     Ok(())
+}
+
+/// Blend each pixel of `rect` toward `color` by `alpha(x, y)` in [0, 1], (x, y) the pixel centre
+/// in image px: tissue that absorbs in transmitted light (alpha = 1 − its transmittance,
+/// Beer–Lambert) or scatters on a dark background.
+pub(super) fn tint(
+    img: &mut Mat,
+    rect: Rect,
+    color: Scalar,
+    alpha: impl Fn(f64, f64) -> f64,
+) -> opencv::Result<()> {
+    let mut roi = img.roi_mut(rect)?;
+    for row in 0..rect.height {
+        let y = f64::from(rect.y + row);
+        for (col, px) in roi.at_row_mut::<Vec3b>(row)?.iter_mut().enumerate() {
+            let a = alpha(f64::from(rect.x) + col as f64, y).clamp(0.0, 1.0);
+            if a > 0.0 {
+                for ch in 0..3 {
+                    let v = f64::from(px[ch]);
+                    px[ch] = (v + (color[ch] - v) * a).round().clamp(0.0, 255.0) as u8;
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Samples of a unit-variance grain tile (CV_32FC1) at image px, shifted by a seed so each
+/// specimen keeps its own texture in every frame.
+pub(super) struct Grain<'a> {
+    tile: &'a Mat,
+    offset: [i32; 2],
+}
+
+impl<'a> Grain<'a> {
+    /// The tile `tile` shifted by `seed`.
+    pub fn new(tile: &'a Mat, seed: u64) -> Self {
+        let (w, h) = (tile.cols().max(1) as u64, tile.rows().max(1) as u64);
+        Self {
+            tile,
+            offset: [(seed % w) as i32, ((seed >> 32) % h) as i32],
+        }
+    }
+
+    /// The grain at image px (x, y); the tile repeats.
+    pub fn at(&self, x: f64, y: f64) -> f64 {
+        let (w, h) = (self.tile.cols().max(1), self.tile.rows().max(1));
+        let col = (x.round() as i32 + self.offset[0]).rem_euclid(w);
+        let row = (y.round() as i32 + self.offset[1]).rem_euclid(h);
+        self.tile
+            .at_2d::<f32>(row, col)
+            .map_or(0.0, |&v| f64::from(v))
+    }
 }

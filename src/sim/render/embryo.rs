@@ -1,67 +1,132 @@
-//! A chorionated embryo as the microscope sees it (seed 001 Fig. 1c): a thin transparent
-//! chorion, the clear perivitelline space, a granular yellow-brown yolk and the cell-mass cap.
+//! A chorionated embryo as the microscope sees it (seed 001 Fig. 1c; the real images of
+//! [`crate::sim::stage`]): the chorion, a thin shell that darkens the perivitelline space a
+//! little and its own edge much, and inside it the granular yolk with the embryo at its stage
+//! (cell mass, blastoderm, curled body) or a dead mass.
 
 use super::Ctx;
-use super::draw::{Layer, add_grain, clip, shaded_disc, translucent};
+use super::draw::{Layer, add_grain, clip, shaded_disc, tint};
 use super::palette::mix;
-use crate::sim::specimen::Embryo;
-use opencv::core::{Mat, Scalar};
+use super::{blastoderm, coagulum, curled};
+use crate::sim::specimen::{Chorion, Embryo};
+use crate::sim::stage::{CellMass, Stage};
+use opencv::core::{Mat, Rect, Scalar};
 
 /// Draw `e` if any of it is in the frame.
 pub(super) fn draw(img: &mut Mat, ctx: &Ctx, e: &Embryo) -> opencv::Result<()> {
     let map = &ctx.map;
-    let p = &ctx.palette;
-    let chorion = map.px_from_dish(e.chorion_center_um);
-    let rc = map.px(e.chorion_radius_um);
-    let whole = [
-        chorion[0] - rc,
-        chorion[1] - rc,
-        chorion[0] + rc,
-        chorion[1] + rc,
-    ];
+    let c = &e.chorion;
+    let center = map.px_from_dish(c.center_um);
+    let rc = map.px(c.semi_axes_um[0].max(c.semi_axes_um[1]));
+    let whole = [center[0] - rc, center[1] - rc, center[0] + rc, center[1] + rc];
     let Some(rect) = clip(whole, 4.0, ctx.width, ctx.height) else {
         return Ok(());
     };
-    let yolk = map.px_from_dish(e.yolk_center_um);
-    let ry = map.px(e.yolk_radius_um);
-    let t = map.px(e.cell_mass_um);
-    let pole = [e.animal_pole_rad.cos(), e.animal_pole_rad.sin()];
-    let cap_center = [yolk[0] + pole[0] * t / 2.0, yolk[1] + pole[1] * t / 2.0];
+    chorion(img, ctx, c, rect)?;
+    match &e.stage {
+        Stage::CellMass(cells) => cell_mass(img, ctx, e, cells),
+        Stage::Epiboly(b) => {
+            yolk(img, ctx, e)?;
+            blastoderm::draw(img, ctx, e, b)
+        }
+        Stage::Curled(body) => {
+            yolk(img, ctx, e)?;
+            curled::draw(img, ctx, e, body, rect)
+        }
+        Stage::Dead(mass) => coagulum::draw(img, ctx, e, mass, rect),
+    }
+}
 
-    translucent(img, rect, 0.5, |l| {
-        l.circle(chorion, rc, p.chorion_fill, -1)
-    })?;
+/// Light through the chorion shell (Beer–Lambert over the chord through a spherical shell of
+/// the chorion's thickness, stretched to its oval): the perivitelline space keeps the chorion's
+/// `transmittance`, and its edge, where the line of sight runs along the shell, is a thin dark
+/// line (the real images: about 0.72 inside, under 0.5 on the line at 9 µm/px).
+fn chorion(img: &mut Mat, ctx: &Ctx, c: &Chorion, rect: Rect) -> opencv::Result<()> {
+    let center = ctx.map.px_from_dish(c.center_um);
+    let um_per_px = 1.0 / ctx.map.px(1.0);
+    let outer = c.mean_radius_um();
+    let inner = outer - c.thickness_um;
+    let mu = -c.transmittance.ln() / (2.0 * c.thickness_um);
+    let (s, k) = c.angle_rad.sin_cos();
+    let [a, b] = c.semi_axes_um;
+    let radius_um = |x: f64, y: f64| {
+        let (dx, dy) = ((x - center[0]) * um_per_px, (y - center[1]) * um_per_px);
+        let (u, v) = (k * dx + s * dy, -s * dx + k * dy);
+        ((u / a).powi(2) + (v / b).powi(2)).sqrt() * outer
+    };
+    let path_um = |d: f64| {
+        let through_outer = (outer * outer - d * d).max(0.0).sqrt();
+        let through_inner = (inner * inner - d * d).max(0.0).sqrt();
+        2.0 * (through_outer - through_inner)
+    };
+    let edge_band_um = 2.0 * c.thickness_um + 2.0 * um_per_px;
+    tint(img, rect, ctx.palette.shadow, |x, y| {
+        let d = radius_um(x, y);
+        let path = if (d - outer).abs() < edge_band_um {
+            supersampled(|dx, dy| path_um(radius_um(x + dx, y + dy)))
+        } else {
+            path_um(d)
+        };
+        1.0 - (-mu * path).exp()
+    })
+}
+
+/// Mean of `f` over a 3 × 3 grid within one pixel, for the thin chorion line.
+fn supersampled(f: impl Fn(f64, f64) -> f64) -> f64 {
+    let steps = [-1.0 / 3.0, 0.0, 1.0 / 3.0];
+    let sum: f64 = steps
+        .iter()
+        .flat_map(|&dy| steps.iter().map(move |&dx| (dx, dy)))
+        .map(|(dx, dy)| f(dx, dy))
+        .sum();
+    sum / 9.0
+}
+
+/// The yolk ball: a shaded disc with its fine granular texture.
+pub(super) fn yolk(img: &mut Mat, ctx: &Ctx, e: &Embryo) -> opencv::Result<()> {
+    let p = &ctx.palette;
+    let c = ctx.map.px_from_dish(e.yolk_center_um);
+    let r = ctx.map.px(e.yolk_radius_um);
     let mut layer = Layer {
         mat: img,
         origin: [0.0, 0.0],
     };
+    let core = mix(p.yolk, p.chorion_fill, 0.15);
+    shaded_disc(&mut layer, c, r, p.yolk_rim, core)?;
+    let bbox = [c[0] - r, c[1] - r, c[0] + r, c[1] + r];
+    if let Some(rect) = clip(bbox, 0.0, ctx.width, ctx.height) {
+        add_grain(img, rect, &ctx.optics.fine_grain, e.texture_seed, 12.0, |l| {
+            l.circle(c, r - 1.0, Scalar::all(255.0), -1)
+        })?;
+    }
+    Ok(())
+}
+
+/// Cells piled on the animal pole (seed 001 Fig. 1c): a cap behind the yolk with a few cell
+/// boundaries, then the yolk in front.
+fn cell_mass(img: &mut Mat, ctx: &Ctx, e: &Embryo, cells: &CellMass) -> opencv::Result<()> {
+    let p = &ctx.palette;
+    let yolk_px = ctx.map.px_from_dish(e.yolk_center_um);
+    let ry = ctx.map.px(e.yolk_radius_um);
+    let t = ctx.map.px(cells.thickness_um);
+    let pole = [cells.animal_pole_rad.cos(), cells.animal_pole_rad.sin()];
+    let cap_center = [yolk_px[0] + pole[0] * t / 2.0, yolk_px[1] + pole[1] * t / 2.0];
     let cap_r = ry + t / 2.0;
+    let mut layer = Layer {
+        mat: img,
+        origin: [0.0, 0.0],
+    };
     layer.circle(cap_center, cap_r, p.cell_mass, -1)?;
     layer.circle(cap_center, cap_r, mix(p.cell_mass, p.yolk_rim, 0.35), 1)?;
-    let cells = 1 + (e.texture_seed % 3) as i32;
-    for k in 0..cells {
-        let a = e.animal_pole_rad + f64::from(k - cells / 2) * 0.5;
-        let from = [yolk[0] + ry * a.cos(), yolk[1] + ry * a.sin()];
+    let boundaries = 1 + (e.texture_seed % 3) as i32;
+    for k in 0..boundaries {
+        let a = cells.animal_pole_rad + f64::from(k - boundaries / 2) * 0.5;
+        let from = [yolk_px[0] + ry * a.cos(), yolk_px[1] + ry * a.sin()];
         let to = [
             cap_center[0] + cap_r * a.cos(),
             cap_center[1] + cap_r * a.sin(),
         ];
         layer.line(from, to, mix(p.cell_mass, p.yolk_rim, 0.25), 1)?;
     }
-    shaded_disc(
-        &mut layer,
-        yolk,
-        ry,
-        p.yolk_rim,
-        mix(p.yolk, p.chorion_fill, 0.15),
-    )?;
-    layer.circle(chorion, rc, p.chorion_rim, 2)?;
-    layer.circle(
-        chorion,
-        rc - 3.0,
-        mix(p.chorion_rim, p.chorion_fill, 0.75),
-        1,
-    )?;
     let cap_box = [
         cap_center[0] - cap_r,
         cap_center[1] - cap_r,
@@ -74,11 +139,5 @@ pub(super) fn draw(img: &mut Mat, ctx: &Ctx, e: &Embryo) -> opencv::Result<()> {
             l.circle(cap_center, cap_r, Scalar::all(255.0), -1)
         })?;
     }
-    let yolk_box = [yolk[0] - ry, yolk[1] - ry, yolk[0] + ry, yolk[1] + ry];
-    if let Some(r) = clip(yolk_box, 0.0, ctx.width, ctx.height) {
-        add_grain(img, r, &ctx.optics.fine_grain, e.texture_seed, 12.0, |l| {
-            l.circle(yolk, ry - 1.0, Scalar::all(255.0), -1)
-        })?;
-    }
-    Ok(())
+    yolk(img, ctx, e)
 }

@@ -1,9 +1,13 @@
 //! Rendering what the simulated stereo microscope sees of the MAM dish (seed 001 Fig. 1a-i,
-//! Fig. 1c, Fig. 7): agarose and grooves, impurities, specimens, defocus, the needle and the
-//! dimple its tip presses into the agarose, uneven
-//! illumination and sensor noise, plus the ground truth of where each specimen is.
+//! Fig. 1c, Fig. 7): agarose and grooves, impurities, specimens (embryos at their stage in their
+//! chorions, or dead, as real photographs show them: [`crate::sim::stage`]), defocus, the needle
+//! and the dimple its tip presses into the agarose, uneven illumination and sensor noise, plus
+//! the ground truth of where each specimen is.
 
 mod background;
+mod blastoderm;
+mod coagulum;
+mod curled;
 mod dimple;
 mod draw;
 mod embryo;
@@ -15,12 +19,14 @@ mod palette;
 #[cfg(test)]
 mod review;
 #[cfg(test)]
+mod stage_tests;
+#[cfg(test)]
 mod tests;
 
 use self::optics::OpticsCache;
 use self::palette::Palette;
 use super::specimen::Body;
-use super::{CameraModel, PixelMap, Scene, View};
+use super::{CameraModel, Look, PixelMap, Scene, View};
 use crate::layout::SampleKind;
 use opencv::core::{self, Mat};
 use opencv::prelude::*;
@@ -33,6 +39,8 @@ pub struct VisibleSpecimen {
     pub well: (u32, u32),
     /// What the well holds.
     pub kind: SampleKind,
+    /// What the specimen looks like (its stage).
+    pub look: Look,
     /// The injection target: the yolk centre (of the yolk ball inside the chorion for embryos,
     /// of the yolk sac for larvae), the green circle of seed 001 Fig. 1a-viii and Fig. 1c.
     pub target_px: [f64; 2],
@@ -45,11 +53,27 @@ pub struct VisibleSpecimen {
     pub body_bbox_px: [f64; 4],
 }
 
+/// A dead (coagulated) embryo whose mass is centred inside the frame: there is no yolk to aim
+/// at, so its groove is one without a target (skipped, never injected).
+#[derive(Clone, Debug, PartialEq)]
+pub struct DeadSpecimen {
+    /// The well (m, n), 1-based as in seed 001 Fig. 5.
+    pub well: (u32, u32),
+    /// What the well holds.
+    pub kind: SampleKind,
+    /// Centre of the coagulated mass in px.
+    pub center_px: [f64; 2],
+    /// `[u_min, v_min, u_max, v_max]` of the chorion; may extend past the frame.
+    pub body_bbox_px: [f64; 4],
+}
+
 /// What a rendered frame shows, for tests and benchmarks of the recognition (seed 001 Fig. 1).
 #[derive(Clone, Debug, PartialEq, Default)]
 pub struct GroundTruth {
-    /// Specimens whose target lies inside the frame.
+    /// Live specimens whose target lies inside the frame.
     pub specimens: Vec<VisibleSpecimen>,
+    /// Dead embryos centred inside the frame: nothing there to inject.
+    pub dead: Vec<DeadSpecimen>,
     /// The needle tip in px when a needle is mounted and its tip is inside the frame.
     pub needle_tip_px: Option<[f64; 2]>,
 }
@@ -109,13 +133,29 @@ fn ground_truth(scene: &Scene, view: &View, ctx: &Ctx) -> GroundTruth {
         .specimens
         .iter()
         .filter_map(|s| {
-            let target_px = ctx.map.px_from_dish(s.target_um());
+            let (yolk_um, radius_um) = s.yolk_um()?;
+            let target_px = ctx.map.px_from_dish(yolk_um);
             inside(target_px).then(|| VisibleSpecimen {
                 well: s.well,
                 kind: s.kind,
+                look: s.look(),
                 target_px,
-                yolk_center_px: ctx.map.px_from_dish(s.yolk_center_um()),
-                yolk_radius_px: ctx.map.px(s.yolk_radius_um()),
+                yolk_center_px: target_px,
+                yolk_radius_px: ctx.map.px(radius_um),
+                body_bbox_px: ctx.map.bbox_px(s.bbox_um()),
+            })
+        })
+        .collect();
+    let dead = scene
+        .specimens
+        .iter()
+        .filter(|s| s.yolk_um().is_none())
+        .filter_map(|s| {
+            let center_px = ctx.map.px_from_dish(s.center_um());
+            inside(center_px).then(|| DeadSpecimen {
+                well: s.well,
+                kind: s.kind,
+                center_px,
                 body_bbox_px: ctx.map.bbox_px(s.bbox_um()),
             })
         })
@@ -129,6 +169,7 @@ fn ground_truth(scene: &Scene, view: &View, ctx: &Ctx) -> GroundTruth {
         .filter(|&p| inside(p));
     GroundTruth {
         specimens,
+        dead,
         needle_tip_px,
     }
 }

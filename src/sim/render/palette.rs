@@ -12,7 +12,6 @@ pub(super) struct Palette {
     pub groove_shadow: Scalar,
     pub groove_wall: Scalar,
     pub groove_glint: Scalar,
-    pub chorion_rim: Scalar,
     pub chorion_fill: Scalar,
     pub yolk: Scalar,
     pub yolk_rim: Scalar,
@@ -27,6 +26,9 @@ pub(super) struct Palette {
     pub fibre: Scalar,
     pub bubble_rim: Scalar,
     pub bubble_core: Scalar,
+    /// What thick tissue tends to: almost no light through it in bright field, the light it
+    /// scatters on a dark background (chorion edge, blastoderm, body, dead mass).
+    pub shadow: Scalar,
     /// Sign of the texture and needle contrast: −1 darkens (bright field), +1 brightens.
     pub contrast_sign: f64,
 }
@@ -45,7 +47,6 @@ impl Palette {
                 groove_shadow: bgr(184.0, 192.0, 199.0),
                 groove_wall: bgr(150.0, 158.0, 166.0),
                 groove_glint: bgr(232.0, 237.0, 240.0),
-                chorion_rim: bgr(120.0, 128.0, 134.0),
                 chorion_fill: bgr(196.0, 205.0, 212.0),
                 yolk: bgr(72.0, 122.0, 158.0),
                 yolk_rim: bgr(48.0, 86.0, 116.0),
@@ -60,6 +61,7 @@ impl Palette {
                 fibre: bgr(84.0, 90.0, 98.0),
                 bubble_rim: bgr(66.0, 72.0, 80.0),
                 bubble_core: bgr(244.0, 247.0, 250.0),
+                shadow: bgr(14.0, 16.0, 20.0),
                 contrast_sign: -1.0,
             },
             Illumination::DarkBackground => Self {
@@ -68,7 +70,6 @@ impl Palette {
                 groove_shadow: bgr(40.0, 42.0, 46.0),
                 groove_wall: bgr(78.0, 82.0, 88.0),
                 groove_glint: bgr(120.0, 124.0, 130.0),
-                chorion_rim: bgr(150.0, 156.0, 162.0),
                 chorion_fill: bgr(36.0, 38.0, 42.0),
                 yolk: bgr(118.0, 182.0, 214.0),
                 yolk_rim: bgr(86.0, 140.0, 172.0),
@@ -83,6 +84,7 @@ impl Palette {
                 fibre: bgr(126.0, 128.0, 134.0),
                 bubble_rim: bgr(176.0, 180.0, 186.0),
                 bubble_core: bgr(30.0, 30.0, 34.0),
+                shadow: bgr(150.0, 156.0, 162.0),
                 contrast_sign: 1.0,
             },
         }

@@ -1,6 +1,6 @@
 use super::*;
 use crate::layout::MamLayout;
-use crate::sim::{Illumination, SceneOptions};
+use crate::sim::{EmbryoMix, Illumination, SceneOptions};
 use opencv::core::{Point, Scalar};
 use opencv::imgproc;
 use opencv::prelude::*;
@@ -13,8 +13,10 @@ pub(super) fn seed_layout() -> MamLayout {
     .expect("seed layout loads")
 }
 
-fn clean_scene() -> Scene {
+/// The seed layout with seed 5, no impurities, and embryos of `mix`.
+pub(super) fn clean_scene_of(mix: EmbryoMix) -> Scene {
     let opts = SceneOptions {
+        embryo_mix: mix,
         dust_per_mm2: 0.0,
         fibres_per_mm2: 0.0,
         bubbles_per_mm2: 0.0,
@@ -22,6 +24,11 @@ fn clean_scene() -> Scene {
         ..SceneOptions::default()
     };
     Scene::generate(&seed_layout(), 5, &opts)
+}
+
+/// [`clean_scene_of`] with the classic cell-mass embryos of seed 001 Fig. 1c.
+fn clean_scene() -> Scene {
+    clean_scene_of(EmbryoMix::only(crate::sim::Look::CellMass))
 }
 
 pub(super) fn view_of(layout: &MamLayout, well: (u32, u32), illumination: Illumination) -> View {
@@ -34,7 +41,7 @@ pub(super) fn view_of(layout: &MamLayout, well: (u32, u32), illumination: Illumi
     }
 }
 
-fn mean_gray_in_circle(img: &Mat, c: [f64; 2], r: f64) -> f64 {
+pub(super) fn mean_gray_in_circle(img: &Mat, c: [f64; 2], r: f64) -> f64 {
     let mut mask = Mat::zeros(img.rows(), img.cols(), opencv::core::CV_8UC1)
         .and_then(|m| m.to_mat())
         .expect("mask");
