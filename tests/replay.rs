@@ -374,3 +374,43 @@ fn replay_without_labels_writes_no_report() {
     assert!(out.exists());
     assert!(!out.with_extension("report.json").exists());
 }
+
+/// The report over the real KimmelNET development images (`../shared/real-images/kimmelnet`,
+/// GPL-3.0, read in place) against our hand labels, at about 9 µm/px. It prints the numbers
+/// only: the detector is being reworked, so no hit rate is asserted here.
+#[test]
+fn replay_report_over_the_real_kimmelnet_set_when_present() {
+    let images = root().join("../shared/real-images/kimmelnet");
+    if !images.is_dir() {
+        println!("skipped: {} is not here", images.display());
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let config = dir.path().join("kimmelnet.toml");
+    std::fs::write(&config, "um_per_px = 9.0\n").unwrap();
+    let out = dir.path().join("kimmelnet.jsonl");
+    let run = bin()
+        .args(["replay", "--pipeline", "yolk", "--input"])
+        .arg(&images)
+        .arg("--out")
+        .arg(&out)
+        .arg("--config")
+        .arg(&config)
+        .arg("--labels")
+        .arg(root().join("assets/real-labels/kimmelnet.jsonl"))
+        .output()
+        .unwrap();
+    println!("{}", String::from_utf8_lossy(&run.stdout));
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let report = report_of(&out);
+    assert_eq!(
+        report["total"]["images"], 46,
+        "every image has its label line"
+    );
+    assert_eq!(report["total"]["no_yolk"], 3);
+    assert_eq!(report["ambiguous"]["images"], 13);
+}

@@ -240,12 +240,16 @@ impl YolkLabelling {
         ui.horizontal(|ui| {
             if draft.no_yolk {
                 let label = ui.label("No yolk, because");
-                ui.add(
-                    egui::TextEdit::singleline(&mut draft.reason)
-                        .desired_width(220.0)
-                        .hint_text("e.g. dead, or head and yolk one opaque mass"),
-                )
-                .labelled_by(label.id);
+                let reason = ui
+                    .add(
+                        egui::TextEdit::singleline(&mut draft.reason)
+                            .desired_width(220.0)
+                            .hint_text("e.g. dead, or head and yolk one opaque mass"),
+                    )
+                    .labelled_by(label.id);
+                if reason.changed() {
+                    draft.edited = true;
+                }
             } else {
                 match draft.yolk {
                     Some(c) => ui.label(format!(
@@ -267,13 +271,15 @@ impl YolkLabelling {
                 draft.edited = true;
             }
             let label = draft.label(saved.as_ref());
-            let may_save = label.is_some() && writable && in_folder && !self.saving;
+            let may_save = draft.edited && label.is_some() && writable && in_folder && !self.saving;
             let save = ui
                 .add_enabled(may_save, egui::Button::new("Save label"))
                 .on_disabled_hover_text(if !in_folder {
                     "This picture is not in the listed folder"
                 } else if !writable {
                     "labels.jsonl cannot be read: fix it first (it is not overwritten)"
+                } else if !draft.edited {
+                    "Nothing changed since the label was read or saved"
                 } else {
                     "Set a yolk circle, or press No yolk to inject and give a reason"
                 });
@@ -315,17 +321,13 @@ impl YolkLabelling {
                 drag_circle(ui, response, view, draft);
             }
         }
-        let saved = self.label_of(picture);
-        let shown = match (&self.draft, self.on) {
-            (Some(d), true) => d.label(saved),
-            _ => saved.cloned(),
-        };
         let painter = ui.painter_at(response.rect);
         let draft_circle = self
             .draft
             .as_ref()
             .filter(|d| self.on && !d.no_yolk)
             .and_then(|d| d.yolk);
+        let shown = self.shown_label(picture);
         if let Some(c) = shown.as_ref().and_then(|l| l.yolk).or(draft_circle) {
             let at = view.screen_from_image_px(c.center_px);
             let stroke = Stroke::new(2.0, LABEL_COLOUR);
@@ -334,13 +336,11 @@ impl YolkLabelling {
             painter.line_segment([at - Vec2::Y * 6.0, at + Vec2::Y * 6.0], stroke);
         }
         let Some(label) = shown else { return };
-        let mut words = if label.yolk.is_some() {
-            "label: yolk".to_string()
-        } else {
-            format!("label: no yolk ({})", label.reason.unwrap_or_default())
+        let mut words = match label.yolk {
+            Some(_) => "label: yolk".to_string(),
+            None => format!("label: no yolk ({})", label.reason.unwrap_or_default()),
         };
-        if let Some(marks) = overlay {
-            let verdict = Verdict::judge(label.yolk.as_ref(), marks.target.map(|(c, _)| c));
+        if let Some(verdict) = self.verdict(picture, overlay) {
             words = format!("{words}; detector: {}", verdict.words());
         }
         painter.text(
@@ -350,6 +350,26 @@ impl YolkLabelling {
             egui::FontId::proportional(14.0),
             LABEL_COLOUR,
         );
+    }
+
+    /// The label drawn on `picture`: the draft while labelling (once complete), else the saved
+    /// label.
+    pub fn shown_label(&self, picture: &Path) -> Option<YolkLabel> {
+        let saved = self.label_of(picture);
+        match (&self.draft, self.on) {
+            (Some(d), true) if d.picture == picture => d.label(saved),
+            _ => saved.cloned(),
+        }
+    }
+
+    /// The detector's marks `overlay` on `picture` judged against its [`Self::shown_label`].
+    pub fn verdict(&self, picture: &Path, overlay: Option<&DetectionOverlay>) -> Option<Verdict> {
+        let label = self.shown_label(picture)?;
+        let marks = overlay?;
+        Some(Verdict::judge(
+            label.yolk.as_ref(),
+            marks.target.map(|(c, _)| c),
+        ))
     }
 
     /// Start a draft from the saved label when another picture is shown, and follow the saved

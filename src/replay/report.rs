@@ -360,7 +360,7 @@ impl YolkReport {
     pub fn table(&self) -> String {
         let mut out = String::new();
         let header = format!(
-            "{:<10} {:>6} {:>6} {:>5} {:>8} {:>8} {:>8} {:>7} {:>7} {:>8} {:>7} {:>6}",
+            "{:<12} {:>6} {:>6} {:>5} {:>8} {:>8} {:>8} {:>7} {:>7} {:>8} {:>7} {:>6}",
             "",
             "images",
             "yolks",
@@ -452,7 +452,7 @@ pub fn report_path(out: &Path) -> std::path::PathBuf {
 fn row(name: &str, t: &Tally) -> String {
     let opt = |v: Option<f64>, f: &dyn Fn(f64) -> String| v.map_or_else(|| "-".into(), f);
     format!(
-        "{:<10} {:>6} {:>6} {:>5} {:>8} {:>8} {:>8} {:>7} {:>7} {:>8} {:>7} {:>6}",
+        "{:<12} {:>6} {:>6} {:>5} {:>8} {:>8} {:>8} {:>7} {:>7} {:>8} {:>7} {:>6}",
         name,
         t.images,
         t.labelled_yolks,
