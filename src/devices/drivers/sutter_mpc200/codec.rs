@@ -142,7 +142,8 @@ impl Command for ChangeDrive {
     }
 }
 
-/// Get position `43`: answers `D xxxx yyyy zzzz 0D` (14 bytes, u32 LE microsteps).
+/// Get position `43`: answers `D xxxx yyyy zzzz 0D` (14 bytes, u32 LE microsteps). A position
+/// beyond the documented travel (0..=400000 microsteps) is refused as garbage.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct GetPosition;
 
@@ -176,11 +177,18 @@ impl Command for GetPosition {
                 reply[3 + 4 * i],
                 reply[4 + 4 * i],
             ];
-            Microsteps(u32::from_le_bytes(b))
+            let steps = u32::from_le_bytes(b);
+            if steps > MAX_MICROSTEPS {
+                return Err(ReplyError(format!(
+                    "axis {} at {steps} microsteps is beyond the travel 0..={MAX_MICROSTEPS}",
+                    ['X', 'Y', 'Z'][i]
+                )));
+            }
+            Ok(Microsteps(steps))
         };
         Ok(Position {
             drive: drive_byte(reply[0])?,
-            microsteps: [axis(0), axis(1), axis(2)],
+            microsteps: [axis(0)?, axis(1)?, axis(2)?],
         })
     }
 }
