@@ -5,7 +5,7 @@
 
 use super::commands::AptCommand;
 pub use super::config::{BAUD, Bbd103Config, KEEPALIVE_PERIOD};
-use super::frame::{BAYS, FrameParser};
+use super::frame::{BAYS, FrameParser, Side};
 use super::messages::{Message, StatusBlock, VelParams};
 use super::motion::PendingMove;
 use crate::devices::DeviceError;
@@ -68,7 +68,7 @@ impl<T: Transport> Bbd103<T> {
             name,
             link,
             config,
-            parser: FrameParser::new(),
+            parser: FrameParser::at(Side::Host),
             velocity: [VelParams::default(); 2],
             last_status: [None; 2],
             updates_on: true,
@@ -174,7 +174,7 @@ impl<T: Transport> Bbd103<T> {
     /// Drop every byte received and not yet read, and any partial frame.
     pub(super) fn drop_stale_input(&mut self, command: &'static str) -> Result<(), DeviceError> {
         self.link.purge_input().map_err(|e| self.gone(command, e))?;
-        self.parser = FrameParser::new();
+        self.parser = FrameParser::at(Side::Host);
         Ok(())
     }
 
@@ -271,7 +271,7 @@ impl<T: Transport> Bbd103<T> {
     fn missing_reply(&mut self, command: &'static str, after: Duration) -> DeviceError {
         let partial = self.parser.pending().to_vec();
         if self.pending.is_none() {
-            self.parser = FrameParser::new();
+            self.parser = FrameParser::at(Side::Host);
         }
         super::super::missing_reply(&self.name, command, &partial, after)
     }

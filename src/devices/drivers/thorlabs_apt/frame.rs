@@ -100,25 +100,69 @@ impl Frame {
 
 /// True for an address named in PROTOCOLS.md (host, rack, bays).
 pub fn is_known_address(a: u8) -> bool {
-    a == HOST || a == RACK || BAYS.contains(&a)
+    a == HOST || is_controller_address(a)
 }
 
-/// Bytes that cannot start a frame: an unknown address or an implausible length.
+/// True for the rack or a bay: the controller's end of every message.
+pub fn is_controller_address(a: u8) -> bool {
+    a == RACK || BAYS.contains(&a)
+}
+
+/// The end of the link a parser listens at, which fixes the direction of what it can receive.
+/// Every APT message runs between the host and the rack or a bay ("replies swap src/dest"), so
+/// a header whose two ends are not the host and a controller address is garbage.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Side {
+    /// Either end (tools and tests): host → controller and controller → host alike.
+    #[default]
+    Either,
+    /// The host (the driver): messages from the rack or a bay to the host only.
+    Host,
+    /// The controller (the simulator): messages from the host to the rack or a bay only.
+    Controller,
+}
+
+impl Side {
+    /// True when a message from `src` to `dest` can arrive at this end.
+    pub fn receives(self, dest: u8, src: u8) -> bool {
+        let to_host = dest == HOST && is_controller_address(src);
+        let from_host = src == HOST && is_controller_address(dest);
+        match self {
+            Side::Either => to_host || from_host,
+            Side::Host => to_host,
+            Side::Controller => from_host,
+        }
+    }
+}
+
+/// Bytes that cannot start a frame: addresses that make no message to this end, or an
+/// implausible length.
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
 #[error("garbage on the APT link: {0}")]
 pub struct FrameError(pub String);
 
 /// Splits a byte stream into frames. On a bad header it reports an error and drops one byte,
-/// so it resynchronises on the next plausible header.
+/// so it resynchronises on the next plausible header; what is plausible depends on the
+/// [`Side`] it listens at (a parser at the host takes no header addressed to a bay, which
+/// would swallow the bytes of the next real reply).
 #[derive(Clone, Debug, Default)]
 pub struct FrameParser {
     buf: Vec<u8>,
+    side: Side,
 }
 
 impl FrameParser {
-    /// An empty parser.
+    /// An empty parser that takes messages in either direction.
     pub fn new() -> Self {
         Self::default()
+    }
+
+    /// An empty parser listening at `side`.
+    pub fn at(side: Side) -> Self {
+        Self {
+            buf: Vec::new(),
+            side,
+        }
     }
 
     /// Append received bytes.
@@ -137,10 +181,15 @@ impl FrameParser {
         let id = u16::from_le_bytes([h[0], h[1]]);
         let long = h[4] & LONG_FLAG != 0;
         let (dest, src) = (h[4] & !LONG_FLAG, h[5]);
-        if !is_known_address(dest) || !is_known_address(src) {
+        if !self.side.receives(dest, src) {
             self.buf.remove(0);
+            let expected = match self.side {
+                Side::Either => "between the host and the rack or a bay",
+                Side::Host => "to the host from the rack or a bay",
+                Side::Controller => "from the host to the rack or a bay",
+            };
             return Some(Err(FrameError(format!(
-                "header {} names unknown addresses",
+                "header {} is no message {expected}",
                 super::super::hex(&h)
             ))));
         }

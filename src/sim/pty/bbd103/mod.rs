@@ -15,7 +15,7 @@
 mod handle;
 
 use super::Controller;
-use crate::devices::drivers::thorlabs_apt::frame::{BAYS, FrameParser};
+use crate::devices::drivers::thorlabs_apt::frame::{BAYS, FrameParser, Side};
 use crate::devices::drivers::thorlabs_apt::messages::{Message, StatusBlock, VelParams, status};
 use crate::devices::drivers::thorlabs_apt::units::{self, Counts};
 use crate::devices::kinematics::{Profile, Segment};
@@ -72,7 +72,7 @@ impl Bbd103Sim {
         };
         Self {
             world,
-            parser: FrameParser::new(),
+            parser: FrameParser::at(Side::Controller),
             bays: [bay(), bay()],
             last_update: Duration::ZERO,
         }
