@@ -11,6 +11,11 @@ mod tests;
 
 pub use parse::LayoutError;
 
+/// Most rows, and most columns, a layout may have. A MAM holds tens of wells (seed 001 Fig. 5:
+/// 8 × 11) and a 1536-well plate 32 × 48; a larger grid is taken as a typo (a choice, not a
+/// documented limit), so the app never walks billions of wells.
+pub const MAX_GRID_LINES: u32 = 1000;
+
 use serde::Deserialize;
 use std::path::Path;
 

@@ -1,7 +1,7 @@
 //! Reading a MAM layout file (seed 001 Fig. 4–5) and validating it, with errors that name the
 //! file, the 1-based line and the field.
 
-use super::{Groove, MamLayout, SampleKind, Zone};
+use super::{Groove, MAX_GRID_LINES, MamLayout, SampleKind, Zone};
 use serde::Deserialize;
 use toml::Spanned;
 
@@ -142,11 +142,13 @@ pub(super) fn parse(text: &str, file: &str) -> Result<MamLayout, LayoutError> {
     })?;
     let rows = *raw.rows.get_ref();
     let columns = *raw.columns.get_ref();
-    if rows < 1 {
-        return Err(rep.invalid(&raw.rows, "rows", "needs at least 1 row".into()));
+    if !(1..=MAX_GRID_LINES).contains(&rows) {
+        let reason = format!("needs 1 to {MAX_GRID_LINES} rows, got {rows}");
+        return Err(rep.invalid(&raw.rows, "rows", reason));
     }
-    if columns < 1 {
-        return Err(rep.invalid(&raw.columns, "columns", "needs at least 1 column".into()));
+    if !(1..=MAX_GRID_LINES).contains(&columns) {
+        let reason = format!("needs 1 to {MAX_GRID_LINES} columns, got {columns}");
+        return Err(rep.invalid(&raw.columns, "columns", reason));
     }
     let pitch_x_um = rep.positive(&raw.pitch_x_um, "pitch_x_um")?;
     let pitch_y_um = rep.positive(&raw.pitch_y_um, "pitch_y_um")?;
