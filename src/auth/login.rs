@@ -123,7 +123,7 @@ impl LoginGuard {
                 role,
             });
         }
-        self.failures += 1;
+        self.failures = self.failures.saturating_add(1);
         if self.failures >= MAX_FAILED_ATTEMPTS {
             self.locked_until = Some(now + LOCKOUT);
         }
