@@ -12,6 +12,15 @@ use crate::auth::error::AuthError;
 pub(crate) const DUMMY_HASH: &str = "$argon2id$v=19$m=19456,t=2,p=1$gDamDf4YQy5/mY+31NACow$\
                                      bi4W/4RdwlnijFQlT1zpgtoV+zTS6Z83YhB45/nWg1U";
 
+/// Most memory, in KiB, a stored hash may ask argon2 for: 256 MiB, 13 times the default. A
+/// choice, not an argon2 limit: a users file asking for gigabytes or hours of hashing would stop
+/// login (or the machine) at the first attempt.
+const MAX_M_COST_KIB: u32 = 262_144;
+/// Most passes a stored hash may ask for (the default is 2).
+const MAX_T_COST: u32 = 8;
+/// Most lanes a stored hash may ask for (the default is 1).
+const MAX_P_COST: u32 = 8;
+
 /// argon2id with default parameters and a fresh 16-byte salt from the OS, as a PHC string.
 pub(crate) fn hash_password(password: &str) -> Result<String, AuthError> {
     let mut salt = [0u8; Salt::RECOMMENDED_LENGTH];
@@ -30,8 +39,8 @@ pub(crate) fn hash_password(password: &str) -> Result<String, AuthError> {
     Ok(hash.to_string())
 }
 
-/// Accept only complete argon2id PHC strings whose parameters argon2 can use; the error text
-/// never repeats the hash.
+/// Accept only complete argon2id PHC strings whose parameters argon2 can use at a bounded cost
+/// ([`MAX_M_COST_KIB`], [`MAX_T_COST`], [`MAX_P_COST`]); the error text never repeats the hash.
 pub(crate) fn check_hash(phc: &str) -> Result<(), String> {
     let hash =
         PasswordHash::new(phc).map_err(|e| format!("password_hash is not a PHC string: {e}"))?;
@@ -41,7 +50,15 @@ pub(crate) fn check_hash(phc: &str) -> Result<(), String> {
             hash.algorithm
         ));
     }
-    Params::try_from(&hash).map_err(|e| format!("password_hash has bad argon2 parameters: {e}"))?;
+    let params = Params::try_from(&hash)
+        .map_err(|e| format!("password_hash has bad argon2 parameters: {e}"))?;
+    let (m, t, p) = (params.m_cost(), params.t_cost(), params.p_cost());
+    if m > MAX_M_COST_KIB || t > MAX_T_COST || p > MAX_P_COST {
+        return Err(format!(
+            "password_hash asks argon2 for m={m} KiB, t={t}, p={p}; at most m={MAX_M_COST_KIB}, \
+             t={MAX_T_COST}, p={MAX_P_COST} are accepted"
+        ));
+    }
     if hash.salt.is_none() || hash.hash.is_none() {
         return Err("password_hash lacks its salt or its hash".into());
     }
