@@ -1,21 +1,25 @@
 //! Simulated controllers serving their real wire protocols on pseudo-terminals (DESIGN.md "The
 //! simulated rig"), backed by the same [`SimWorld`] kinematics as the in-process rig, so the
-//! real drivers (and independent clients) run end to end against them. Each simulator has a
-//! fault-injection API ([`SimDevice::inject`]) for the fault tests.
+//! real drivers (and independent clients) run end to end against them. Each simulator has its
+//! own fault queue ([`SimDevice::inject`], [`SimDevice::inject_when`]) for the fault tests.
 //!
 //! | module | what |
 //! |---|---|
+//! | [`faults`] | the faults (drop a byte, garble, go silent, unplug, …) and their triggers |
 //! | [`terminal`] | the pseudo-terminal |
 //! | [`mpc200`] | Sutter MPC-200 simulator |
 //! | [`bbd103`] | Thorlabs BBD103 simulator |
 
 pub mod bbd103;
+pub mod faults;
 pub mod mpc200;
 pub mod terminal;
 
+pub use faults::{Fault, Trigger};
+
 use crate::devices::{Clock, RealClock};
 use crate::sim::devices::{SimRigConfig, SimWorld};
-use std::collections::VecDeque;
+use faults::FaultQueue;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
@@ -32,26 +36,19 @@ pub trait Controller: Send {
     fn is_moving(&self) -> bool;
     /// Make every drive report "not connected" (MPC-200 'E'); no-op where not applicable.
     fn unplug_drive(&mut self);
-}
-
-/// A fault to inject into a simulator.
-#[derive(Clone, Debug, PartialEq, Eq)]
-pub enum Fault {
-    /// The next reply never comes.
-    Silence,
-    /// The next reply is replaced by these bytes.
-    Garbage(Vec<u8>),
-    /// Only the first n bytes of the next reply are sent.
-    Truncate(usize),
-    /// The port vanishes this long after the next move starts.
-    VanishMidMove(Duration),
-    /// The drive is no longer connected (MPC-200 answers 'E' to change drive).
-    UnplugDrive,
+    /// Host commands received so far (what [`Trigger::AfterCommands`] counts).
+    fn commands_received(&self) -> u64;
 }
 
 struct Shared {
-    faults: Mutex<VecDeque<Fault>>,
+    faults: Mutex<FaultQueue>,
     stop: AtomicBool,
+}
+
+impl Shared {
+    fn faults(&self) -> std::sync::MutexGuard<'_, FaultQueue> {
+        self.faults.lock().unwrap_or_else(|p| p.into_inner())
+    }
 }
 
 /// A simulator serving on its own pty; dropping it stops the simulator and removes the pty.
@@ -72,7 +69,7 @@ impl SimDevice {
         let pty = terminal::Pty::open()?;
         let path = pty.path().clone();
         let shared = Arc::new(Shared {
-            faults: Mutex::new(VecDeque::new()),
+            faults: Mutex::new(FaultQueue::default()),
             stop: AtomicBool::new(false),
         });
         let s = Arc::clone(&shared);
@@ -97,13 +94,27 @@ impl SimDevice {
         &self.path
     }
 
-    /// Queue a fault; each applies once, in order.
+    /// Queue a fault that acts from now on; each fault acts once, reply faults in order.
     pub fn inject(&self, fault: Fault) {
-        let mut q = self.shared.faults.lock().unwrap_or_else(|p| p.into_inner());
-        q.push_back(fault);
+        self.inject_when(fault, Trigger::Now);
     }
 
-    /// True while the simulator still serves (false after a vanish fault).
+    /// Queue a fault that acts once `trigger` fires (e.g. after the next N commands).
+    pub fn inject_when(&self, fault: Fault, trigger: Trigger) {
+        self.shared.faults().push(fault, trigger);
+    }
+
+    /// Drop the queued faults and end [`Fault::GoSilent`]: the controller answers again.
+    pub fn recover(&self) {
+        self.shared.faults().recover();
+    }
+
+    /// Host commands the simulator has received so far.
+    pub fn commands_received(&self) -> u64 {
+        self.shared.faults().commands()
+    }
+
+    /// True while the simulator still serves (false once a port fault closed its pty).
     pub fn is_serving(&self) -> bool {
         self.thread.as_ref().is_some_and(|t| !t.is_finished())
     }
@@ -118,27 +129,8 @@ impl Drop for SimDevice {
     }
 }
 
-/// Apply reply faults (silence, garbage, truncation) to a non-empty reply.
-fn apply_reply_fault(shared: &Shared, reply: Vec<u8>) -> Vec<u8> {
-    let mut q = shared.faults.lock().unwrap_or_else(|p| p.into_inner());
-    match q.front() {
-        Some(Fault::Silence) => {
-            q.pop_front();
-            Vec::new()
-        }
-        Some(Fault::Garbage(g)) => {
-            let g = g.clone();
-            q.pop_front();
-            g
-        }
-        Some(&Fault::Truncate(n)) => {
-            q.pop_front();
-            reply.into_iter().take(n).collect()
-        }
-        _ => reply,
-    }
-}
-
+/// Serve `ctrl` on `pty` until stopped or a port fault ends it; the fault queue sees every
+/// command count, host chunk and outgoing byte.
 fn serve(
     mut pty: terminal::Pty,
     mut ctrl: Box<dyn Controller>,
@@ -156,32 +148,28 @@ fn serve(
             }
         };
         let now = world.clock().now();
+        let mut out = Vec::new();
         if n > 0 {
-            {
-                let mut q = shared.faults.lock().unwrap_or_else(|p| p.into_inner());
-                if q.front() == Some(&Fault::UnplugDrive) {
-                    q.pop_front();
-                    ctrl.unplug_drive();
-                }
+            let mut q = shared.faults();
+            if q.take_unplug() {
+                return;
             }
-            let reply = ctrl.on_bytes(&buf[..n], now);
-            if !reply.is_empty() {
-                let reply = apply_reply_fault(shared, reply);
-                if pty.write(&reply).is_err() {
-                    return;
-                }
+            if q.take_unplug_drive() {
+                ctrl.unplug_drive();
             }
+            out = ctrl.on_bytes(&buf[..n], now);
+            q.set_commands(ctrl.commands_received());
         }
-        let out = ctrl.tick(now);
+        out.extend(ctrl.tick(now));
+        let out = {
+            let mut q = shared.faults();
+            if ctrl.is_moving() && vanish_at.is_none() {
+                vanish_at = q.take_vanish().map(|after| now + after);
+            }
+            q.outgoing(out)
+        };
         if !out.is_empty() && pty.write(&out).is_err() {
             return;
-        }
-        if ctrl.is_moving() && vanish_at.is_none() {
-            let mut q = shared.faults.lock().unwrap_or_else(|p| p.into_inner());
-            if let Some(&Fault::VanishMidMove(after)) = q.front() {
-                q.pop_front();
-                vanish_at = Some(now + after);
-            }
         }
         if vanish_at.is_some_and(|t| now >= t) {
             return;

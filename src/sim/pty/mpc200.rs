@@ -27,6 +27,7 @@ pub struct Mpc200Sim {
     connected: [bool; 4],
     move_end: Option<Duration>,
     stray_i: bool,
+    commands: u64,
 }
 
 impl Mpc200Sim {
@@ -39,6 +40,7 @@ impl Mpc200Sim {
             connected: [true, false, false, false],
             move_end: None,
             stray_i: false,
+            commands: 0,
         }
     }
 
@@ -148,6 +150,7 @@ impl Mpc200Sim {
 impl Controller for Mpc200Sim {
     fn on_bytes(&mut self, bytes: &[u8], now: Duration) -> Vec<u8> {
         let commands = self.decoder.feed(bytes);
+        self.commands += commands.len() as u64;
         commands
             .into_iter()
             .flat_map(|c| self.handle(c, now))
@@ -170,5 +173,9 @@ impl Controller for Mpc200Sim {
 
     fn unplug_drive(&mut self) {
         self.connected = [false; 4];
+    }
+
+    fn commands_received(&self) -> u64 {
+        self.commands
     }
 }

@@ -50,6 +50,7 @@ pub struct Bbd103Sim {
     parser: FrameParser,
     bays: [Bay; 2],
     last_update: Duration,
+    commands: u64,
 }
 
 impl Bbd103Sim {
@@ -75,6 +76,7 @@ impl Bbd103Sim {
             parser: FrameParser::at(Side::Controller),
             bays: [bay(), bay()],
             last_update: Duration::ZERO,
+            commands: 0,
         }
     }
 
@@ -173,6 +175,7 @@ impl Controller for Bbd103Sim {
             let Ok(Some(m)) = frame.and_then(|f| Message::from_frame(&f)) else {
                 continue;
             };
+            self.commands += 1;
             for reply in self.handle(m, now) {
                 out.extend(reply.to_bytes());
             }
@@ -208,4 +211,8 @@ impl Controller for Bbd103Sim {
     }
 
     fn unplug_drive(&mut self) {}
+
+    fn commands_received(&self) -> u64 {
+        self.commands
+    }
 }
