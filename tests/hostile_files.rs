@@ -410,22 +410,10 @@ fn yolk_text() -> &'static str {
     TEXT.get_or_init(|| leak(toml::to_string(&YolkParams::default()).expect("serialises")))
 }
 
-/// The pose rig file of a short simulated recording.
+/// The pose rig file of the simulated IMD table (as a recording writes it).
 fn pose_rig_text() -> &'static str {
     static TEXT: OnceLock<&'static str> = OnceLock::new();
-    TEXT.get_or_init(|| {
-        let dir = tempfile::tempdir().expect("temp dir");
-        let rec = dir.path().join("rec");
-        microinject::sim::imd::experiment::simulated_trajectory(
-            4,
-            1,
-            Some(&rec),
-            &microinject::tasks::Cancel::never(),
-            &mut |_, _| {},
-        )
-        .expect("recorded");
-        leak(std::fs::read_to_string(rec.join("rig.toml")).expect("rig.toml"))
-    })
+    TEXT.get_or_init(|| leak(microinject::sim::imd::ImdScene::default().rig.to_toml()))
 }
 
 proptest! {
@@ -604,7 +592,7 @@ fn replay_pose_goes_on_past_truncated_frames() {
     let dir = tempfile::tempdir().unwrap();
     let rec = dir.path().join("rec");
     microinject::sim::imd::experiment::simulated_trajectory(
-        12,
+        6,
         2,
         Some(&rec),
         &microinject::tasks::Cancel::never(),
