@@ -359,7 +359,7 @@ fn run_replay(args: &ReplayArgs) -> anyhow::Result<()> {
         };
         let um_per_px = args.config.as_ref().map(|_| params.um_per_px);
         let report = yolk_report(&[run], um_per_px);
-        print!("{}", report.table());
+        print!("{report}");
         let path = report_path(&args.out);
         report.write_json(&path)?;
         println!("report written to {}", path.display());

@@ -161,8 +161,12 @@ fn label_yolks_by_click_and_drag_or_no_yolk_and_save_to_labels_jsonl() {
     );
     std::fs::write(&labels_file, &broken).unwrap();
     h.get_by_label("Refresh").click();
-    run_until(&mut h, "the broken labels file read", WAIT, labels_read);
-    h.run_steps(2);
+    run_until(
+        &mut h,
+        "the broken labels file read",
+        WAIT,
+        |app| matches!(&app.pictures().labelling.state, LabelsState::Read(l) if !l.bad_lines.is_empty()),
+    );
     assert!(
         h.query_by_label_contains("line 3: not a label").is_some(),
         "the bad line is named"

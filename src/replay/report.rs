@@ -6,7 +6,6 @@
 use super::labels::{CirclePx, Labels, YolkLabel, hpf_from_file_name};
 use super::yolk::YolkRecord;
 use serde::Serialize;
-use std::fmt::Write as _;
 use std::path::Path;
 
 /// Developmental stage bins, by hours post fertilisation (upper bounds inclusive).
@@ -17,16 +16,16 @@ pub enum Stage {
     Before5,
     /// 5–10 hpf: epiboly to bud, the yolk cell is the whole embryo sphere.
     #[serde(rename = "5-10")]
-    Epiboly,
+    Hpf5To10,
     /// 11–24 hpf: somites, the round dark-rimmed yolk disc.
     #[serde(rename = "11-24")]
-    Somites,
+    Hpf11To24,
     /// 25–50 hpf: the yolk ball beside head and trunk.
     #[serde(rename = "25-50")]
-    Hatching,
-    /// After 50 hpf: larvae.
+    Hpf25To50,
+    /// After 50 hpf: hatching and larvae.
     #[serde(rename = ">50")]
-    Larva,
+    After50,
     /// No hpf in the label or the file name.
     #[serde(rename = "unknown")]
     Unknown,
@@ -38,10 +37,10 @@ impl Stage {
         match hpf {
             None => Self::Unknown,
             Some(h) if h < 5.0 => Self::Before5,
-            Some(h) if h <= 10.0 => Self::Epiboly,
-            Some(h) if h <= 24.0 => Self::Somites,
-            Some(h) if h <= 50.0 => Self::Hatching,
-            Some(_) => Self::Larva,
+            Some(h) if h <= 10.0 => Self::Hpf5To10,
+            Some(h) if h <= 24.0 => Self::Hpf11To24,
+            Some(h) if h <= 50.0 => Self::Hpf25To50,
+            Some(_) => Self::After50,
         }
     }
 
@@ -49,10 +48,10 @@ impl Stage {
     pub fn name(self) -> &'static str {
         match self {
             Self::Before5 => "<5",
-            Self::Epiboly => "5-10",
-            Self::Somites => "11-24",
-            Self::Hatching => "25-50",
-            Self::Larva => ">50",
+            Self::Hpf5To10 => "5-10",
+            Self::Hpf11To24 => "11-24",
+            Self::Hpf25To50 => "25-50",
+            Self::After50 => ">50",
             Self::Unknown => "unknown",
         }
     }
@@ -354,11 +353,10 @@ pub fn yolk_report(runs: &[LabelledRun<'_>], um_per_px: Option<f64>) -> YolkRepo
     report
 }
 
-impl YolkReport {
-    /// The report as a table for the terminal: per set one row per stage, then clear,
-    /// ambiguous and all labels; the totals over all sets when there are several; the misses.
-    pub fn table(&self) -> String {
-        let mut out = String::new();
+/// The report as a table for the terminal: per set one row per stage, then clear, ambiguous and
+/// all labels; the totals over all sets when there are several; the misses.
+impl std::fmt::Display for YolkReport {
+    fn fmt(&self, out: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         let header = format!(
             "{:<12} {:>6} {:>6} {:>5} {:>8} {:>8} {:>8} {:>7} {:>7} {:>8} {:>7} {:>6}",
             "",
@@ -377,61 +375,63 @@ impl YolkReport {
         let note = "false = refused with a yolk labelled; refused = correct refusals on \
                     `yolk: null`; aimed = a target found on `yolk: null`";
         for set in &self.sets {
-            let _ = writeln!(out, "set {} (labels {})", set.set, set.labels);
-            let _ = writeln!(out, "{header}");
+            writeln!(out, "set {} (labels {})", set.set, set.labels)?;
+            writeln!(out, "{header}")?;
             for s in &set.stages {
-                let _ = writeln!(out, "{}", row(&format!("{} hpf", s.stage.name()), &s.tally));
+                writeln!(out, "{}", row(&format!("{} hpf", s.stage.name()), &s.tally))?;
             }
-            let _ = writeln!(out, "{}", row("clear", &set.clear));
-            let _ = writeln!(out, "{}", row("ambiguous", &set.ambiguous));
-            let _ = writeln!(out, "{}", row("all", &set.all));
+            writeln!(out, "{}", row("clear", &set.clear))?;
+            writeln!(out, "{}", row("ambiguous", &set.ambiguous))?;
+            writeln!(out, "{}", row("all", &set.all))?;
             if !set.unlabelled.is_empty() {
-                let _ = writeln!(
+                writeln!(
                     out,
                     "{} images without a label line: {}",
                     set.unlabelled.len(),
                     set.unlabelled.join(", ")
-                );
+                )?;
             }
             if !set.labels_without_image.is_empty() {
-                let _ = writeln!(
+                writeln!(
                     out,
                     "{} label lines without an image: {}",
                     set.labels_without_image.len(),
                     set.labels_without_image.join(", ")
-                );
+                )?;
             }
             for bad in &set.bad_label_lines {
-                let _ = writeln!(out, "left out: {bad}");
+                writeln!(out, "left out: {bad}")?;
             }
         }
         if self.sets.len() > 1 {
-            let _ = writeln!(out, "all sets");
-            let _ = writeln!(out, "{header}");
-            let _ = writeln!(out, "{}", row("clear", &self.clear));
-            let _ = writeln!(out, "{}", row("ambiguous", &self.ambiguous));
-            let _ = writeln!(out, "{}", row("all", &self.total));
+            writeln!(out, "all sets")?;
+            writeln!(out, "{header}")?;
+            writeln!(out, "{}", row("clear", &self.clear))?;
+            writeln!(out, "{}", row("ambiguous", &self.ambiguous))?;
+            writeln!(out, "{}", row("all", &self.total))?;
         }
-        let _ = writeln!(out, "({note})");
+        writeln!(out, "({note})")?;
         if self.misses.is_empty() {
-            let _ = writeln!(out, "no misses");
+            writeln!(out, "no misses")?;
         } else {
-            let _ = writeln!(out, "{} misses:", self.misses.len());
+            writeln!(out, "{} misses:", self.misses.len())?;
         }
         for m in &self.misses {
             let ambiguous = if m.ambiguous { ", ambiguous" } else { "" };
-            let _ = writeln!(
+            writeln!(
                 out,
                 "  {}/{} ({} hpf{ambiguous}): {}",
                 m.set,
                 m.file,
                 m.stage.name(),
                 m.what
-            );
+            )?;
         }
-        out
+        Ok(())
     }
+}
 
+impl YolkReport {
     /// Write the report as pretty JSON to `path` (atomically).
     pub fn write_json(&self, path: &Path) -> Result<(), super::ReplayError> {
         let output = |source| super::ReplayError::Output {
@@ -607,7 +607,7 @@ not json
         );
         assert_eq!(report.misses[0].error_px, Some(30.0));
         assert!(report.misses[1].what.contains("(no region)"));
-        let table = report.table();
+        let table = report.to_string();
         assert!(
             table.contains("set lab (labels lab/labels.jsonl)"),
             "{table}"
@@ -637,7 +637,7 @@ not json
         assert_eq!(report.total.hit_rate, None);
         assert_eq!(report.total.median_error_um, None);
         assert!(report.misses.is_empty());
-        assert!(report.table().contains("all sets"));
+        assert!(report.to_string().contains("all sets"));
     }
 
     #[test]
@@ -659,7 +659,7 @@ not json
         assert_eq!(
             bins,
             [
-                Unknown, Before5, Epiboly, Epiboly, Somites, Somites, Hatching, Larva
+                Unknown, Before5, Hpf5To10, Hpf5To10, Hpf11To24, Hpf11To24, Hpf25To50, After50
             ]
         );
         let yolk = CirclePx {
