@@ -5,12 +5,12 @@
 //! uneven illumination shifts the background across the frame. These steps turn any frame into a
 //! specimen-bright *contrast image* whose background sits near 0, which eq. 2–9 then threshold.
 
-use opencv::core::{self, Mat, Scalar, Size};
+use opencv::core::{self, Mat, Point, Scalar, Size};
 use opencv::imgproc;
 use opencv::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use super::histogram::{histogram, histogram_median};
+use super::histogram::{histogram, histogram_median, histogram_quantile};
 use crate::vision::error::{CvContext, VisionError};
 
 /// Which way the specimen differs from its background (seed 001 Fig. 1a-iv: foreground = 1).
@@ -26,11 +26,30 @@ pub enum Polarity {
     BrightSpecimen,
 }
 
-/// Smooth background estimate of `gray`, polarity-agnostic: a median over a square window of
-/// `window_px` (removes anything covering less than half the window, dark or bright), then a
-/// Gaussian of `sigma_px`. Computed on a copy shrunk so the window is ~31 px, then enlarged.
-pub fn estimate_background(gray: &Mat, window_px: f64, sigma_px: f64) -> Result<Mat, VisionError> {
-    const OP: &str = "background estimate (median)";
+/// How the background is taken from the shrunk frame.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum BackgroundRule {
+    /// Median over the window: polarity-agnostic, needs the specimen to cover less than half
+    /// of every window.
+    Median,
+    /// Grey closing (max then min over a disc of the window): the bright envelope under which
+    /// dark specimens lie, however much of the window they fill (embryos and chorions side by
+    /// side in a dish).
+    BrightEnvelope,
+    /// Grey opening: the dark envelope above which bright specimens lie (dark-field).
+    DarkEnvelope,
+}
+
+/// Smooth background estimate of `gray`: the `rule` over a window of `window_px` (removes
+/// anything smaller than the window), then a Gaussian of `sigma_px`. Computed on a copy shrunk
+/// so the window is ~31 px, then enlarged.
+pub fn estimate_background(
+    gray: &Mat,
+    window_px: f64,
+    sigma_px: f64,
+    rule: BackgroundRule,
+) -> Result<Mat, VisionError> {
+    const OP: &str = "background estimate";
     let (w, h) = (gray.cols(), gray.rows());
     let shrink = (window_px / 31.0).max(1.0);
     let small_size = Size::new(
@@ -45,7 +64,31 @@ pub fn estimate_background(gray: &Mat, window_px: f64, sigma_px: f64) -> Result<
     };
     let ksize = largest_odd(window_px / shrink, small_size.width.min(small_size.height));
     let mut median = Mat::default();
-    imgproc::median_blur(&small, &mut median, ksize.max(1)).op(OP)?;
+    match rule {
+        BackgroundRule::Median => imgproc::median_blur(&small, &mut median, ksize.max(1)).op(OP)?,
+        BackgroundRule::BrightEnvelope | BackgroundRule::DarkEnvelope => {
+            let size = Size::new(ksize.max(1), ksize.max(1));
+            let disc =
+                imgproc::get_structuring_element(imgproc::MORPH_ELLIPSE, size, Point::new(-1, -1))
+                    .op(OP)?;
+            let op = if rule == BackgroundRule::BrightEnvelope {
+                imgproc::MORPH_CLOSE
+            } else {
+                imgproc::MORPH_OPEN
+            };
+            imgproc::morphology_ex(
+                &small,
+                &mut median,
+                op,
+                &disc,
+                Point::new(-1, -1),
+                1,
+                core::BORDER_REPLICATE,
+                imgproc::morphology_default_border_value().op(OP)?,
+            )
+            .op(OP)?;
+        }
+    }
     let sigma_small = sigma_px / shrink;
     let smooth = if sigma_small > 0.3 {
         let mut blurred = Mat::default();
@@ -75,11 +118,12 @@ pub fn estimate_background(gray: &Mat, window_px: f64, sigma_px: f64) -> Result<
     Ok(background)
 }
 
-/// Robust noise level (gray levels, 1 σ) from the histogram of `|image − background|`: the
-/// median absolute residual / 0.6745, which the specimen hardly moves while it covers < ~30 %
-/// of the frame.
+/// Robust noise level (gray levels, 1 σ) from the histogram of `|image − background|`: its
+/// lower quartile / 0.3186 (the quartile of a half-normal), which the specimen hardly moves
+/// while it covers < ~60 % of the frame (neighbouring embryos and chorions can fill most of a
+/// 601 × 601 crop, where the median would already measure the specimen).
 pub fn noise_sigma(abs_hist: &[u32; 256]) -> f64 {
-    (histogram_median(abs_hist) / 0.6745).max(1.0)
+    (histogram_quantile(abs_hist, 0.25) / 0.3186).max(1.0)
 }
 
 /// Auto polarity rule: with `t` = `sigmas` × the noise σ, sum the residuals darker than the
@@ -222,7 +266,7 @@ mod tests {
             (20.0, Polarity::BrightSpecimen),
         ] {
             let frame = lit_frame(offset);
-            let bg = estimate_background(&frame, 300.0, 20.0).unwrap();
+            let bg = estimate_background(&frame, 300.0, 20.0, BackgroundRule::Median).unwrap();
             assert_eq!(
                 decide_polarity(&frame, &bg, 3.0).unwrap(),
                 expected,
@@ -239,7 +283,7 @@ mod tests {
     #[test]
     fn flattening_removes_the_illumination_gradient() {
         let frame = lit_frame(-60.0);
-        let bg = estimate_background(&frame, 300.0, 20.0).unwrap();
+        let bg = estimate_background(&frame, 300.0, 20.0, BackgroundRule::Median).unwrap();
         let flat = contrast_image(&frame, Some(&bg), true).unwrap();
         let at = |x, y| f64::from(*flat.image.at_2d::<u8>(y, x).unwrap());
         for (x, y) in [(10, 10), (390, 290), (100, 150), (300, 150)] {

@@ -14,6 +14,8 @@ pub enum CandidateSource {
     Hough,
     /// The widest point of a compact yolk-map blob (robustness step: inscribed circle).
     Blob,
+    /// A circle refitted to the yolk's edge (robustness step: [`super::rim`]).
+    RimFit,
 }
 
 /// A circle that may be the yolk (seed 001 Fig. 1a-vii, a blue circle), full-frame px.

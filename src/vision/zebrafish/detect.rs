@@ -5,13 +5,16 @@ use opencv::core::{Mat, Rect, Size};
 use opencv::imgproc;
 use opencv::prelude::*;
 
-use super::background::{Polarity, contrast_image, decide_polarity, estimate_background};
+use super::background::{
+    BackgroundRule, Polarity, contrast_image, decide_polarity, estimate_background,
+};
 use super::circles::Candidate;
 use super::gray::{as_bgr8, mean_gray};
 use super::morphology::{excessive_dilation, low_pass_filter};
 use super::params::YolkParams;
 use super::regions::{Region, particle_analysis};
 use super::render::{histogram_plot, result_overlay};
+use super::rim_choice::RimInputs;
 use super::target::{Choice, Outcome, choose_target};
 use super::threshold::{ThresholdMode, binarize, choose_threshold, clamp_to_noise};
 use super::walls::{WallRules, reject_walls};
@@ -96,6 +99,9 @@ fn run(frame: &Mat, p: &YolkParams, render: bool) -> Result<YolkDetection, Visio
     let up = f64::from(frame.cols()) / f64::from(small.cols().max(1));
     let working = YolkParams {
         um_per_px: p.um_per_px * up,
+        expected_center_px: p
+            .expected_center_px
+            .map(|c| c.map(|v| (v + 0.5) / up - 0.5)),
         ..p.clone()
     };
     let mut d = run_at_scale(&small, &working, render)?;
@@ -134,23 +140,39 @@ fn run_at_scale(frame: &Mat, p: &YolkParams, render: bool) -> Result<YolkDetecti
     let bgr = as_bgr8(frame)?;
     let gray = mean_gray(&bgr)?;
     let px = |um: f64| um / p.um_per_px;
-    let background = || estimate_background(&gray, px(p.flatten_window_um), px(p.flatten_sigma_um));
+    let window = (px(p.flatten_window_um), px(p.flatten_sigma_um));
+    let background = |rule| estimate_background(&gray, window.0, window.1, rule);
     let (polarity, estimated) = match p.polarity {
         Polarity::Auto => {
-            let bg = background()?;
+            let bg = background(BackgroundRule::Median)?;
             (decide_polarity(&gray, &bg, p.noise_floor_sigmas)?, Some(bg))
         }
         chosen => (chosen, None),
     };
-    let flat_bg = match (p.flatten, estimated) {
-        (true, Some(bg)) => Some(bg),
-        (true, None) => Some(background()?),
-        (false, _) => None,
+    let envelope = match polarity {
+        Polarity::BrightSpecimen => BackgroundRule::DarkEnvelope,
+        _ => BackgroundRule::BrightEnvelope,
     };
-    let contrast = contrast_image(&gray, flat_bg.as_ref(), polarity == Polarity::DarkSpecimen)?;
+    let dark = polarity == Polarity::DarkSpecimen;
+    let median_bg = match (p.flatten, estimated) {
+        (false, _) => None,
+        (true, Some(bg)) => Some(bg),
+        (true, None) => Some(background(BackgroundRule::Median)?),
+    };
+    let median_contrast = contrast_image(&gray, median_bg.as_ref(), dark)?;
+    let envelope_contrast = if p.flatten && p.flatten_envelope {
+        Some(contrast_image(&gray, Some(&background(envelope)?), dark)?)
+    } else {
+        None
+    };
+    let flat_bg = median_bg.is_some();
+    let (contrast, rim_contrast) = match envelope_contrast {
+        Some(envelope) => (envelope, Some(median_contrast)),
+        None => (median_contrast, None),
+    };
     let hist = contrast.histogram;
     let mut k = choose_threshold(&hist, p.threshold);
-    if flat_bg.is_some() && !matches!(p.threshold, ThresholdMode::Fixed(_)) {
+    if flat_bg && !matches!(p.threshold, ThresholdMode::Fixed(_)) {
         let sigmas = [p.noise_floor_sigmas, p.threshold_ceiling_sigmas];
         k = clamp_to_noise(k, contrast.noise_sigma, sigmas);
     }
@@ -181,7 +203,17 @@ fn run_at_scale(frame: &Mat, p: &YolkParams, render: bool) -> Result<YolkDetecti
         outcome,
         candidates,
         chosen,
-    } = choose_target(&regions, &gray, yolk.as_ref(), p)?;
+    } = choose_target(
+        &regions,
+        &RimInputs {
+            gray: &gray,
+            rim_source: &rim_contrast.as_ref().unwrap_or(&contrast).image,
+            specimen_is_dark: false,
+            yolk: yolk.as_ref(),
+            foreground: &filtered,
+        },
+        p,
+    )?;
     let steps = if render {
         let roi = match &outcome {
             Outcome::Found {

@@ -47,7 +47,12 @@ pub fn histogram(gray: &impl MatTraitConst) -> Result<[u32; 256], VisionError> {
 /// it), so that the noise estimate of a quiet camera is not rounded to whole levels. 0 when
 /// empty.
 pub fn histogram_median(hist: &[u32; 256]) -> f64 {
-    let half = 0.5 * hist.iter().map(|&c| f64::from(c)).sum::<f64>();
+    histogram_quantile(hist, 0.5)
+}
+
+/// The `q` quantile (0..=1) of the levels counted in `hist`, interpolated within a level's bin.
+pub fn histogram_quantile(hist: &[u32; 256], q: f64) -> f64 {
+    let half = q * hist.iter().map(|&c| f64::from(c)).sum::<f64>();
     let mut below = 0.0;
     for (level, &count) in (0u8..=255).zip(hist.iter()) {
         let count = f64::from(count);

@@ -15,7 +15,8 @@
 //! | circle search window at a reduced scale | speed | [`search`] |
 //! | yolk map (inside the search windows) | robustness | [`yolk_map`] |
 //! | blob candidates, yolk contrast | robustness | [`yolk`] |
-//! | region of interest, target, NotFound reasons | Fig. 1a-viii | [`target`] |
+//! | region of interest, target | Fig. 1a-viii | [`target`], [`outcome`] |
+//! | yolk rim score and fit, nearest specimen, opaque / no-edge refusals | robustness | [`rim`], [`rim_choice`] |
 //! | step images | Fig. 1a-iii, 1a-viii | [`render`] |
 //! | parameters, TOML file | Fig. 3a | [`params`], [`params_file`] |
 
@@ -25,10 +26,13 @@ pub mod detect;
 pub mod gray;
 pub mod histogram;
 pub mod morphology;
+pub mod outcome;
 pub mod params;
 pub mod params_file;
 pub mod regions;
 pub mod render;
+pub mod rim;
+pub mod rim_choice;
 pub mod search;
 pub mod target;
 pub mod threshold;

@@ -56,7 +56,11 @@ pub struct YolkParams {
     pub work_um_per_px: f64,
     /// Flatten the background (median estimate) before thresholding.
     pub flatten: bool,
-    /// Median window of the background estimate, µm (larger than the specimen's width).
+    /// Flatten against the bright envelope (grey closing) under dark specimens, or the dark
+    /// envelope over bright ones, instead of the median: holds when specimens fill most of
+    /// the frame.
+    pub flatten_envelope: bool,
+    /// Window of the background estimate, µm (larger than the specimen's width).
     pub flatten_window_um: f64,
     /// Gaussian σ smoothing the background estimate, µm.
     pub flatten_sigma_um: f64,
@@ -88,6 +92,32 @@ pub struct YolkParams {
     /// The frame's chroma tint is the median over every n-th pixel of every n-th row, px
     /// (a sample of the whole frame's chroma distribution; 1 = every pixel).
     pub tint_sample_step: i32,
+    /// Choose among the circles by their yolk rim and refit the winner to it (robustness
+    /// step, [`super::rim_choice`]); off = the largest contrasted circle.
+    pub rim_fit: bool,
+    /// Gaussian σ before the rim's gradient, µm.
+    pub rim_smooth_um: f64,
+    /// HoughCircles accumulator threshold of the rim candidates on the contrast image, votes
+    /// (low: the rim score, not the vote count, decides).
+    pub rim_hough_votes: f64,
+    /// How many of the most voted rim candidates each region offers.
+    pub rim_candidates: usize,
+    /// A rival specimen nearer the expected centre wins when its rim scores at least this
+    /// fraction of the best.
+    pub rival_fraction: f64,
+    /// Where the target is expected, px in the frame (the groove or well centre); `None` =
+    /// the frame centre.
+    pub expected_center_px: Option<[f64; 2]>,
+    /// Side of the square searched around the expected centre besides the regions, µm.
+    pub expected_window_um: f64,
+    /// Smallest fraction of a candidate's inner disc that must be specimen (thresholded).
+    pub min_foreground_fraction: f64,
+    /// Smallest fraction of the chosen circle along which a yolk edge must be seen.
+    pub min_rim_coverage: f64,
+    /// Gray level at or below which a pixel counts as black (sensor black level).
+    pub black_level: u8,
+    /// The chosen disc is refused as opaque when at least this fraction of it is black.
+    pub max_black_fraction: f64,
 }
 
 impl Default for YolkParams {
@@ -112,7 +142,8 @@ impl Default for YolkParams {
             circle_search_um_per_px: 6.0,
             work_um_per_px: 4.5,
             flatten: true,
-            flatten_window_um: 2000.0,
+            flatten_envelope: true,
+            flatten_window_um: 1100.0,
             flatten_sigma_um: 150.0,
             noise_floor_sigmas: 3.0,
             threshold_ceiling_sigmas: 5.0,
@@ -124,6 +155,17 @@ impl Default for YolkParams {
             chroma_weight: 0.5,
             min_yolk_contrast: 8.0,
             tint_sample_step: 2,
+            rim_fit: true,
+            rim_smooth_um: 13.5,
+            rim_hough_votes: 10.0,
+            rim_candidates: 80,
+            rival_fraction: 0.7,
+            expected_center_px: None,
+            expected_window_um: 1400.0,
+            min_foreground_fraction: 0.25,
+            min_rim_coverage: 0.0,
+            black_level: 10,
+            max_black_fraction: 0.95,
         }
     }
 }
@@ -137,6 +179,7 @@ impl YolkParams {
             reject_walls: false,
             yolk_test: false,
             regions_examined: 1,
+            rim_fit: false,
             ..Self::default()
         }
     }

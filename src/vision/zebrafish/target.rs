@@ -1,84 +1,16 @@
 //! Region of interest and target choice (seed 001 Fig. 1a-viii): the outcome of a frame.
 
-use std::fmt;
-
-use opencv::core::Mat;
 use opencv::prelude::*;
-use serde::Serialize;
+
+pub use super::outcome::{NotFoundReason, Outcome};
 
 use super::circles::{Candidate, HoughSettings, hough_circles};
 use super::params::YolkParams;
 use super::regions::Region;
+use super::rim_choice::{RimInputs, choose_by_rim};
 use super::search::SearchWindow;
 use super::yolk::{SURROUND_RADII, blob_candidates, yolk_contrast};
-use super::yolk_map::YolkMapSource;
 use crate::vision::error::{CvContext, VisionError};
-
-/// Why a frame gave no target; the workflow moves on to the next sample (seed 001 Fig. 6).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-pub enum NotFoundReason {
-    /// No particle holds enough foreground (before dilation).
-    NoRegion {
-        /// The smallest foreground area a region needs, px².
-        min_area_px: f64,
-    },
-    /// Every large enough particle covers too much of the frame (a failed threshold).
-    RegionTooLarge {
-        /// The largest allowed fraction of the frame.
-        max_fraction: f64,
-    },
-    /// HoughCircles (and the blob search) found nothing in the region of interest.
-    NoCircle,
-    /// Circles were found but none looks like a yolk.
-    NoYolk {
-        /// The best yolk contrast found, gray levels.
-        best_contrast: f64,
-        /// The contrast required, gray levels.
-        min_contrast: f64,
-    },
-}
-
-impl fmt::Display for NotFoundReason {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            Self::NoRegion { min_area_px } => {
-                write!(f, "no foreground region larger than {min_area_px:.0} px²")
-            }
-            Self::RegionTooLarge { max_fraction } => write!(
-                f,
-                "every foreground region covers more than {:.0} % of the frame",
-                max_fraction * 100.0
-            ),
-            Self::NoCircle => write!(f, "no circle in the region of interest"),
-            Self::NoYolk {
-                best_contrast,
-                min_contrast,
-            } => write!(
-                f,
-                "no yolk-like circle: best contrast {best_contrast:.1} < {min_contrast:.1} gray levels"
-            ),
-        }
-    }
-}
-
-/// What the frame gave: the target (seed 001 Fig. 1a-viii, green) or why there is none.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub enum Outcome {
-    /// The yolk centre of a larva or the centre of an embryo.
-    Found {
-        /// Centre `[x, y]`, px in the frame.
-        center_px: [f64; 2],
-        /// Radius of the chosen circle, px.
-        radius_px: f64,
-        /// Region of interest `[x, y, width, height]`, px (the yellow box).
-        roi: [i32; 4],
-    },
-    /// No target; never a made-up centre.
-    NotFound {
-        /// Why.
-        reason: NotFoundReason,
-    },
-}
 
 /// The outcome, every candidate examined and the chosen one.
 pub struct Choice {
@@ -91,7 +23,7 @@ pub struct Choice {
 }
 
 impl Choice {
-    fn not_found(reason: NotFoundReason, candidates: Vec<Candidate>) -> Self {
+    pub(super) fn not_found(reason: NotFoundReason, candidates: Vec<Candidate>) -> Self {
         Self {
             outcome: Outcome::NotFound { reason },
             candidates,
@@ -107,13 +39,16 @@ impl Choice {
 /// *contrasted* circle, so the seed's preference for size survives (a small black eye loses
 /// to the larger yolk) while the rim test of the contrast rejects loose circles. Regions hold enough
 /// foreground before dilation (`min_region_area_um2`) and not too much (`max_region_fraction`).
+///
+/// With `rim_fit` (the default), the examined regions' circles compete on their yolk rim
+/// instead ([`choose_by_rim`]).
 pub fn choose_target(
     regions: &[Region],
-    gray: &Mat,
-    yolk: Option<&YolkMapSource>,
+    inputs: &RimInputs,
     p: &YolkParams,
 ) -> Result<Choice, VisionError> {
     const OP: &str = "target choice";
+    let (gray, yolk) = (inputs.gray, inputs.yolk);
     let frame_px = f64::from(gray.rows()) * f64::from(gray.cols());
     let min_area_px = p.min_region_area_px();
     let big: Vec<&Region> = regions
@@ -127,15 +62,15 @@ pub fn choose_target(
         .take(p.regions_examined.max(1))
         .copied()
         .collect();
-    if examined.is_empty() {
-        let reason = if big.is_empty() {
-            NotFoundReason::NoRegion { min_area_px }
-        } else {
-            NotFoundReason::RegionTooLarge {
-                max_fraction: p.max_region_fraction,
-            }
-        };
-        return Ok(Choice::not_found(reason, Vec::new()));
+    let region_reason = if big.is_empty() {
+        NotFoundReason::NoRegion { min_area_px }
+    } else {
+        NotFoundReason::RegionTooLarge {
+            max_fraction: p.max_region_fraction,
+        }
+    };
+    if examined.is_empty() && !p.rim_fit {
+        return Ok(Choice::not_found(region_reason, Vec::new()));
     }
     let [r_min, r_max] = p.hough_radius_range_px();
     let shrink = p.circle_search_shrink();
@@ -149,6 +84,15 @@ pub fn choose_target(
             ((f64::from(r_max) / shrink).ceil() as i32).max(2),
         ],
     };
+    if p.rim_fit {
+        let choice = choose_by_rim(&examined, inputs, &settings, p)?;
+        return Ok(match choice.outcome {
+            Outcome::NotFound { .. } if examined.is_empty() => {
+                Choice::not_found(region_reason, choice.candidates)
+            }
+            _ => choice,
+        });
+    }
     let radii = [f64::from(r_min) / shrink, f64::from(r_max) / shrink];
     let surround_px = (SURROUND_RADII * f64::from(r_max)).ceil() as i32 + 2;
     let frame = gray.size().op(OP)?;

@@ -6,12 +6,15 @@ use std::collections::BTreeMap;
 use std::path::Path;
 use std::time::{Duration, Instant};
 
-use super::background::{Polarity, contrast_image, decide_polarity, estimate_background};
+use super::background::{
+    BackgroundRule, Polarity, contrast_image, decide_polarity, estimate_background,
+};
 use super::detect::detect_yolk_fast;
 use super::gray::{as_bgr8, mean_gray};
 use super::morphology::{excessive_dilation, low_pass_filter};
 use super::params::YolkParams;
 use super::regions::particle_analysis;
+use super::rim_choice::RimInputs;
 use super::target::choose_target;
 use super::threshold::{binarize, choose_threshold, clamp_to_noise};
 use super::walls::{WallRules, reject_walls};
@@ -57,7 +60,7 @@ fn per_step_medians_on_ten_simulated_frames() {
         let gray = timed(t, "02 mean_gray", || mean_gray(&bgr)).unwrap();
         let window = (px(p.flatten_window_um), px(p.flatten_sigma_um));
         let bg = timed(t, "03 background", || {
-            estimate_background(&gray, window.0, window.1)
+            estimate_background(&gray, window.0, window.1, BackgroundRule::Median)
         })
         .unwrap();
         let polarity = timed(t, "04 polarity", || {
@@ -96,8 +99,15 @@ fn per_step_medians_on_ten_simulated_frames() {
             YolkMapSource::new(&bgr, &contrast.image, p.chroma_weight, p.tint_sample_step)
         })
         .unwrap();
-        let choice = timed(t, "13 target (map+hough+blobs+contrast)", || {
-            choose_target(&regions, &gray, Some(&yolk), &p)
+        let inputs = RimInputs {
+            gray: &gray,
+            rim_source: &contrast.image,
+            specimen_is_dark: false,
+            yolk: Some(&yolk),
+            foreground: &filtered,
+        };
+        let choice = timed(t, "13 target (candidates, rim score and fit)", || {
+            choose_target(&regions, &inputs, &p)
         })
         .unwrap();
         let whole = timed(t, "99 detect_yolk_fast", || {

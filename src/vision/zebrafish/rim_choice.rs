@@ -1,0 +1,278 @@
+//! Target choice by the yolk rim (robustness step after seed 001 Fig. 1a-vii/viii, issue 11):
+//! the circles of every examined region compete on how well they follow a yolk edge
+//! ([`RimImage::score`]), the specimen nearest the expected centre wins among near-equals, and
+//! the winner is refitted to its edge. Refusals: an opaque (black) disc, or no round edge.
+
+use opencv::core::{Mat, Point, Rect, Scalar};
+use opencv::imgproc;
+use opencv::prelude::*;
+
+use super::circles::{Candidate, CandidateSource, HoughSettings, hough_circles};
+use super::outcome::{NotFoundReason, Outcome};
+use super::params::YolkParams;
+use super::regions::Region;
+use super::rim::{RimImage, RimScore};
+use super::search::SearchWindow;
+use super::target::Choice;
+use super::yolk::{SURROUND_RADII, blob_candidates, yolk_contrast};
+use super::yolk_map::YolkMapSource;
+use crate::vision::error::{CvContext, VisionError};
+
+const OP: &str = "target choice (yolk rim)";
+
+/// The images of one examined region's search window.
+struct Window {
+    roi: [i32; 4],
+    contrast: SearchWindow,
+    rim: RimImage,
+    yolk: Option<SearchWindow>,
+}
+
+/// A candidate in its window's pixels, with its rim score.
+struct Scored {
+    window: usize,
+    local: Candidate,
+    frame: Candidate,
+    score: RimScore,
+}
+
+/// The images the rim choice works on, at the working scale.
+pub struct RimInputs<'a> {
+    /// Mean gray (eq. 1), for the opacity test.
+    pub gray: &'a Mat,
+    /// The image whose edges the rim follows: the mean gray (slow illumination gradients do
+    /// not move a steep edge, and flattening against neighbours that fill the frame would).
+    pub rim_source: &'a Mat,
+    /// Bright-field polarity: the specimen is darker than its surround.
+    pub specimen_is_dark: bool,
+    /// The yolk map, when the yolk test is on.
+    pub yolk: Option<&'a YolkMapSource<'a>>,
+    /// The binary after the low-pass filter (eq. 10, before wall rejection): the specimen.
+    pub foreground: &'a Mat,
+}
+
+/// Chooses the target among the circles of `examined` regions, and of a window of
+/// `expected_window_um` around the expected centre (so a specimen whose chorion touches its
+/// neighbours, which wall rejection removes with them, is still searched), by their yolk rim:
+/// HoughCircles on the contrast image with a low vote threshold (`rim_hough_votes`, the
+/// `rim_candidates` most voted per window) plus, with the yolk test, the seed's circles on the
+/// yolk map and the blob candidates. A candidate's inner disc must be at least
+/// `min_foreground_fraction` specimen (the thresholded binary), and with the yolk test have
+/// `min_yolk_contrast`. The strongest rim wins, unless a
+/// rival specimen (centre farther than the largest yolk radius) scores at least
+/// `rival_fraction` of it and lies nearer the expected centre (`expected_center_px`, or the
+/// frame centre: the groove or well the stage brought under the camera).
+pub fn choose_by_rim(
+    examined: &[&Region],
+    inputs: &RimInputs,
+    seed_settings: &HoughSettings,
+    p: &YolkParams,
+) -> Result<Choice, VisionError> {
+    let [r_min, r_max] = p.hough_radius_range_px();
+    let shrink = p.circle_search_shrink();
+    let radii = [f64::from(r_min) / shrink, f64::from(r_max) / shrink];
+    let rim_settings = HoughSettings {
+        dp: 1.0,
+        min_dist_px: 3.0,
+        param2: p.rim_hough_votes,
+        ..*seed_settings
+    };
+    let surround_px = (SURROUND_RADII * f64::from(r_max)).ceil() as i32 + 2;
+    let frame = inputs.rim_source.size().op(OP)?;
+    let sigma_px = p.rim_smooth_um / (p.um_per_px * shrink);
+    let expected = p.expected_center_px.unwrap_or([
+        0.5 * f64::from(frame.width - 1),
+        0.5 * f64::from(frame.height - 1),
+    ]);
+    let half = (0.5 * p.expected_window_um / p.um_per_px).round() as i32;
+    let around_expected = Region {
+        bbox: [
+            expected[0].round() as i32 - half,
+            expected[1].round() as i32 - half,
+            2 * half + 1,
+            2 * half + 1,
+        ],
+        area_px: 0,
+        foreground_px: 0,
+    };
+    let (mut windows, mut scored) = (Vec::new(), Vec::new());
+    for region in examined.iter().copied().chain([&around_expected]) {
+        let crop = |w: Rect| inputs.rim_source.roi(w).op(OP)?.try_clone().op(OP);
+        let contrast = SearchWindow::new(frame, region.rect(), surround_px, shrink, crop)?;
+        let rim = RimImage::new(&contrast.image, sigma_px, inputs.specimen_is_dark)?;
+        let mut found = hough_circles(&contrast.image, contrast.roi, &rim_settings, true)?;
+        found.truncate(p.rim_candidates);
+        let yolk = match inputs.yolk {
+            Some(source) => {
+                let crop = |w| source.map_in(w);
+                let win = SearchWindow::new(frame, region.rect(), surround_px, shrink, crop)?;
+                found.extend(hough_circles(&win.image, win.roi, seed_settings, true)?);
+                found.extend(blob_candidates(&win.image, win.roi, radii)?);
+                for c in &mut found {
+                    c.contrast = Some(yolk_contrast(&win.image, c.center_px, c.radius_px)?);
+                }
+                Some(win)
+            }
+            None => None,
+        };
+        for local in found {
+            let frame_circle = contrast.to_frame(local);
+            let specimen = disc_fraction(
+                inputs.foreground,
+                frame_circle.center_px,
+                0.8 * frame_circle.radius_px,
+                (opencv::core::CMP_GT, 0.0),
+            )?;
+            if specimen < p.min_foreground_fraction {
+                continue;
+            }
+            scored.push(Scored {
+                window: windows.len(),
+                frame: frame_circle,
+                score: rim.score(local.center_px, local.radius_px),
+                local,
+            });
+        }
+        let roi = region.rect() & Rect::new(0, 0, frame.width, frame.height);
+        windows.push(Window {
+            roi: [roi.x, roi.y, roi.width, roi.height],
+            contrast,
+            rim,
+            yolk,
+        });
+    }
+    let candidates: Vec<Candidate> = scored.iter().map(|s| s.frame).collect();
+    let eligible = |s: &&Scored| {
+        s.local
+            .contrast
+            .is_none_or(|contrast| contrast >= p.min_yolk_contrast)
+    };
+    let Some(best) = scored
+        .iter()
+        .filter(eligible)
+        .max_by(|a, b| a.score.strength.total_cmp(&b.score.strength))
+    else {
+        return Ok(Choice::not_found(
+            no_yolk_reason(&candidates, p),
+            candidates,
+        ));
+    };
+    let distance = |a: [f64; 2], b: [f64; 2]| (a[0] - b[0]).hypot(a[1] - b[1]);
+    let chosen = scored
+        .iter()
+        .filter(eligible)
+        .filter(|s| {
+            std::ptr::eq(*s, best)
+                || (s.score.strength >= p.rival_fraction * best.score.strength
+                    && distance(s.frame.center_px, best.frame.center_px) > f64::from(r_max))
+        })
+        .min_by(|a, b| {
+            distance(a.frame.center_px, expected).total_cmp(&distance(b.frame.center_px, expected))
+        })
+        .unwrap_or(best);
+    settle(chosen, &windows[chosen.window], inputs.gray, candidates, p)
+}
+
+/// Refits the chosen circle to its rim, then refuses it when black inside or without a round
+/// edge; otherwise the target.
+fn settle(
+    chosen: &Scored,
+    window: &Window,
+    gray: &Mat,
+    candidates: Vec<Candidate>,
+    p: &YolkParams,
+) -> Result<Choice, VisionError> {
+    let (center, radius) = window
+        .rim
+        .fit(chosen.local.center_px, chosen.local.radius_px)
+        .unwrap_or((chosen.local.center_px, chosen.local.radius_px));
+    let contrast = match &window.yolk {
+        Some(win) => Some(yolk_contrast(&win.image, center, radius)?),
+        None => None,
+    };
+    let fitted = window.contrast.to_frame(Candidate {
+        center_px: center,
+        radius_px: radius,
+        source: CandidateSource::RimFit,
+        contrast,
+    });
+    let coverage = window.rim.score(center, radius).coverage;
+    if coverage < p.min_rim_coverage {
+        let reason = NotFoundReason::NoRoundEdge {
+            coverage,
+            min_coverage: p.min_rim_coverage,
+        };
+        return Ok(Choice::not_found(reason, candidates));
+    }
+    let black_fraction = disc_fraction(
+        gray,
+        fitted.center_px,
+        0.8 * fitted.radius_px,
+        (opencv::core::CMP_LE, f64::from(p.black_level)),
+    )?;
+    if black_fraction >= p.max_black_fraction {
+        let reason = NotFoundReason::Opaque { black_fraction };
+        return Ok(Choice::not_found(reason, candidates));
+    }
+    Ok(Choice {
+        outcome: Outcome::Found {
+            center_px: fitted.center_px,
+            radius_px: fitted.radius_px,
+            roi: window.roi,
+        },
+        candidates,
+        chosen: Some(fitted),
+    })
+}
+
+/// Fraction of the disc (`center`, `radius`, frame px) where `image` compares true with the
+/// level (`(CMP_LE, 10.0)`: black; `(CMP_GT, 0.0)`: foreground of a binary).
+fn disc_fraction(
+    image: &Mat,
+    center: [f64; 2],
+    radius: f64,
+    (op, level): (i32, f64),
+) -> Result<f64, VisionError> {
+    let frame = Rect::new(0, 0, image.cols(), image.rows());
+    let r = radius.ceil() as i32;
+    let (cx, cy) = (center[0].round() as i32, center[1].round() as i32);
+    let window = Rect::new(cx - r, cy - r, 2 * r + 1, 2 * r + 1) & frame;
+    if window.width <= 0 || window.height <= 0 {
+        return Ok(0.0);
+    }
+    let mut disc = Mat::new_rows_cols_with_default(
+        window.height,
+        window.width,
+        opencv::core::CV_8U,
+        Scalar::all(0.0),
+    )
+    .op(OP)?;
+    let local = Point::new(cx - window.x, cy - window.y);
+    let white = Scalar::all(255.0);
+    imgproc::circle(&mut disc, local, r, white, -1, imgproc::LINE_8, 0).op(OP)?;
+    let inside = opencv::core::count_non_zero(&disc).op(OP)?;
+    if inside == 0 {
+        return Ok(0.0);
+    }
+    let mut true_there = Mat::default();
+    let crop = image.roi(window).op(OP)?;
+    opencv::core::compare(&crop, &Scalar::all(level), &mut true_there, op).op(OP)?;
+    let mut both = Mat::default();
+    let no_mask = opencv::core::no_array();
+    opencv::core::bitwise_and(&true_there, &disc, &mut both, &no_mask).op(OP)?;
+    Ok(f64::from(opencv::core::count_non_zero(&both).op(OP)?) / f64::from(inside))
+}
+
+fn no_yolk_reason(candidates: &[Candidate], p: &YolkParams) -> NotFoundReason {
+    match candidates
+        .iter()
+        .filter_map(|c| c.contrast)
+        .max_by(f64::total_cmp)
+    {
+        Some(best_contrast) => NotFoundReason::NoYolk {
+            best_contrast,
+            min_contrast: p.min_yolk_contrast,
+        },
+        None => NotFoundReason::NoCircle,
+    }
+}
