@@ -19,9 +19,13 @@ fn write(name: &str, image: &Mat) {
     assert!(imgcodecs::imwrite(path.to_str().unwrap(), image, &Vector::new()).unwrap());
 }
 
+/// The seed's thresholding with the robustness steps, flattened against the median: Fig. 2b
+/// shows what dilation joins, and the bright-envelope flattening already joins more of a
+/// transparent body before any dilation.
 fn params() -> YolkParams {
     YolkParams {
         um_per_px: UM_PER_PX,
+        flatten_envelope: false,
         ..YolkParams::default()
     }
 }
