@@ -1,16 +1,33 @@
 //! Issue 3 accuracy: the yolk / embryo-centre detector over ≥ 200 simulated frames with ground
 //! truth (embryos and larvae head up and down, bright-field and dark background, dust, fibres and
 //! bubbles, positioning offsets and focus errors). A hit is a centre within half the true yolk
-//! radius of the true yolk centre.
+//! radius of the true yolk centre. Embryos come in the default mix of stages (issue 11:
+//! cell mass, epiboly, curled body), reported per look; dead embryos have no yolk to hit and are
+//! counted apart: the detector must refuse them.
 
 use microinject::layout::MamLayout;
-use microinject::sim::CameraModel;
-use microinject::sim::dataset::{DatasetOptions, labelled_frames};
+use microinject::sim::dataset::{DatasetOptions, LabelledFrame, labelled_frames};
+use microinject::sim::{CameraModel, Look};
 use microinject::vision::zebrafish::{Outcome, YolkParams, detect_yolk, detect_yolk_fast};
+use std::collections::BTreeMap;
 use std::path::Path;
 
 fn layout() -> MamLayout {
     MamLayout::load(Path::new(env!("CARGO_MANIFEST_DIR")).join("layouts/mam-seed001.toml")).unwrap()
+}
+
+/// The 264 frames of the accuracy test: every well of the seed layout, three dish seeds
+/// (rendered one seed at a time).
+fn accuracy_frames(camera: &CameraModel) -> impl Iterator<Item = (u64, LabelledFrame)> + '_ {
+    [21, 22, 23].into_iter().flat_map(|seed| {
+        let options = DatasetOptions {
+            seed,
+            well_stride: 1,
+            ..DatasetOptions::default()
+        };
+        let frames = labelled_frames(&layout(), camera, &options, 88).unwrap();
+        frames.into_iter().map(move |f| (seed, f))
+    })
 }
 
 #[test]
@@ -22,37 +39,32 @@ fn hit_rate_over_264_simulated_frames_is_at_least_98_percent() {
     };
     let mut errors_um = Vec::new();
     let (mut hits, mut total) = (0usize, 0usize);
+    let mut by_look: BTreeMap<Look, (usize, usize)> = BTreeMap::new();
     let mut misses = Vec::new();
-    for seed in [21, 22, 23] {
-        let options = DatasetOptions {
-            seed,
-            well_stride: 1,
-            ..DatasetOptions::default()
-        };
-        for frame in labelled_frames(&layout(), &camera, &options, 88).unwrap() {
-            let Some(truth) = &frame.truth else { continue };
-            total += 1;
-            let detection = detect_yolk_fast(&frame.image, &params).unwrap();
-            match detection.outcome {
-                Outcome::Found { center_px, .. } => {
-                    let err_px = (center_px[0] - truth.yolk_center_px[0])
-                        .hypot(center_px[1] - truth.yolk_center_px[1]);
-                    errors_um.push(err_px * camera.um_per_px);
-                    if err_px <= truth.yolk_radius_px / 2.0 {
-                        hits += 1;
-                    } else {
-                        misses.push(format!(
-                            "seed {seed} well {:?} {:?} {:?}: off by {err_px:.0} px",
-                            frame.well, frame.kind, frame.illumination
-                        ));
-                    }
+    for (seed, frame) in accuracy_frames(&camera) {
+        let Some(truth) = &frame.truth else { continue };
+        total += 1;
+        let tally = by_look.entry(truth.look).or_default();
+        tally.1 += 1;
+        let detection = detect_yolk_fast(&frame.image, &params).unwrap();
+        let what = format!(
+            "seed {seed} well {:?} {:?} {} {:?}",
+            frame.well, frame.kind, truth.look, frame.illumination
+        );
+        match detection.outcome {
+            Outcome::Found { center_px, .. } => {
+                let err_px = (center_px[0] - truth.yolk_center_px[0])
+                    .hypot(center_px[1] - truth.yolk_center_px[1]);
+                errors_um.push(err_px * camera.um_per_px);
+                if err_px <= truth.yolk_radius_px / 2.0 {
+                    hits += 1;
+                    tally.0 += 1;
+                } else {
+                    misses.push(format!("{what}: off by {err_px:.0} px"));
                 }
-                Outcome::NotFound { reason } => {
-                    misses.push(format!(
-                        "seed {seed} well {:?} {:?} {:?}: not found ({reason})",
-                        frame.well, frame.kind, frame.illumination
-                    ));
-                }
+            }
+            Outcome::NotFound { reason } => {
+                misses.push(format!("{what}: not found ({reason})"));
             }
         }
     }
@@ -66,6 +78,12 @@ fn hit_rate_over_264_simulated_frames_is_at_least_98_percent() {
         "yolk detection: {hits}/{total} hits = {:.1} %, median centre error {median:.1} µm",
         rate * 100.0
     );
+    for (look, (h, n)) in &by_look {
+        println!(
+            "  {look}: {h}/{n} hits = {:.1} %",
+            100.0 * *h as f64 / (*n).max(1) as f64
+        );
+    }
     for m in &misses {
         println!("  miss: {m}");
     }
@@ -111,4 +129,37 @@ fn without_excessive_dilation_the_transparent_larva_breaks_apart() {
             dilated.regions.len()
         );
     }
+}
+
+/// A dead embryo has no yolk to inject: the detector must find nothing in its frame, so the
+/// run skips its groove (the referee counts an injection into it as a failure).
+#[test]
+#[ignore = "the detector does not refuse dead embryos yet: it finds a yolk in 9 of 9 (issue 11)"]
+fn dead_embryos_are_refused() {
+    let camera = CameraModel::default();
+    let params = YolkParams {
+        um_per_px: camera.um_per_px,
+        ..YolkParams::default()
+    };
+    let (mut refused, mut total) = (0usize, 0usize);
+    let mut accepted = Vec::new();
+    for (seed, frame) in accuracy_frames(&camera) {
+        if frame.dead.is_none() {
+            continue;
+        }
+        total += 1;
+        match detect_yolk_fast(&frame.image, &params).unwrap().outcome {
+            Outcome::NotFound { .. } => refused += 1,
+            Outcome::Found { center_px, .. } => accepted.push(format!(
+                "seed {seed} well {:?} {:?}: found a yolk at ({:.0}, {:.0}) px",
+                frame.well, frame.illumination, center_px[0], center_px[1]
+            )),
+        }
+    }
+    println!("dead embryos: {refused}/{total} refused");
+    for a in &accepted {
+        println!("  accepted: {a}");
+    }
+    assert!(total >= 5, "only {total} dead embryos in view");
+    assert_eq!(refused, total, "dead embryos taken for live ones");
 }

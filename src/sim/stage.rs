@@ -300,9 +300,10 @@ fn curled(rng: &mut ChaCha8Rng) -> Drawn {
         eye_pigment: smoothstep(23.0, 34.0, hpf),
         two_eyes: rng.random_bool(0.3),
         somites: (3.0 + 2.0 * (hpf - 11.0)).min(32.0) as u32,
-        melanophores: (60.0 * pigment_age * rng.random_range(0.6..1.2)) as u32,
+        melanophores: (120.0 * pigment_age * rng.random_range(0.6..1.3)) as u32,
     };
-    let yolk_radius_um = (310.0 - 45.0 * smoothstep(11.0, 40.0, hpf)) * rng.random_range(0.93..1.07);
+    let yolk_radius_um =
+        (310.0 - 45.0 * smoothstep(11.0, 40.0, hpf)) * rng.random_range(0.93..1.07);
     Drawn {
         reach_um: body.trunk_width_um,
         stage: Stage::Curled(body),
@@ -328,9 +329,9 @@ fn dead(chorion_um: f64, rng: &mut ChaCha8Rng) -> Drawn {
             elongation,
             angle_rad: rng.random_range(0.0..PI),
             harmonics,
-            opacity: rng.random_range(0.55..0.9),
+            opacity: rng.random_range(0.45..0.85),
             pale_lobe,
-            granules: rng.random_range(60..220),
+            granules: rng.random_range(100..300),
         }),
         hpf: rng.random_range(5.0..48.0),
         yolk_radius_um: radius,

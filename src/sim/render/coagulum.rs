@@ -52,15 +52,17 @@ pub(super) fn draw(
         })
         .collect();
     translucent(img, rect, m.opacity, |l| l.fill(&outline, p.shadow))?;
-    for _ in 0..rng.random_range(3..7) {
+    for _ in 0..rng.random_range(5..10) {
         let phi = rng.random_range(0.0..TAU);
         let at = outline_um(e, m, phi, rng.random_range(0.0..0.6));
         let r = e.yolk_radius_um * rng.random_range(0.15..0.35);
         let axes = [ctx.map.px(r), ctx.map.px(r * rng.random_range(0.5..1.0))];
         let angle = rng.random_range(0.0..180.0);
         let c = ctx.map.px_from_dish(at);
-        let alpha = rng.random_range(0.15..0.4);
-        translucent(img, rect, alpha, |l| l.ellipse(c, axes, angle, p.shadow, -1))?;
+        let alpha = rng.random_range(0.2..0.5);
+        translucent(img, rect, alpha, |l| {
+            l.ellipse(c, axes, angle, p.shadow, -1)
+        })?;
     }
     if let Some((phi, size)) = m.pale_lobe {
         let at = ctx.map.px_from_dish(outline_um(e, m, phi, 0.95));
@@ -104,7 +106,7 @@ fn granules(
         let d = inner * rng.random::<f64>().sqrt();
         let at = [c.center_um[0] + d * a.cos(), c.center_um[1] + d * a.sin()];
         let color = mix(p.chorion_fill, p.shadow, rng.random_range(0.4..0.8));
-        let r = ctx.map.px(rng.random_range(2.0..6.0));
+        let r = ctx.map.px(rng.random_range(4.0..12.0));
         layer.circle(ctx.map.px_from_dish(at), r, color, -1)?;
     }
     Ok(())

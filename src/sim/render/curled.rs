@@ -42,14 +42,14 @@ impl Station {
 /// ending in a round tail bud before about 18 hpf.
 fn half_width_um(e: &Embryo, b: &CurledBody, u: f64) -> f64 {
     let (h, t) = (b.head_width_um / 2.0, b.trunk_width_um / 2.0);
-    let tail = t * (0.12 + 0.45 * (1.0 - smoothstep(15.0, 19.0, e.hpf)));
+    let tail = t * (0.2 + 0.4 * (1.0 - smoothstep(15.0, 19.0, e.hpf)));
     let knots = [
         (0.0, 0.55 * h),
         (0.05, h),
         (0.11, 0.9 * h),
         (0.19, t),
-        (0.55, 0.85 * t),
-        (0.85, 0.45 * t),
+        (0.55, 0.9 * t),
+        (0.85, 0.6 * t),
         (1.0, tail),
     ];
     let i = knots
@@ -94,7 +94,33 @@ fn band(ctx: &Ctx, s: &[Station], from: usize, to: usize, width: f64) -> Vec<[f6
     inner.chain(outer).collect()
 }
 
-/// Draw the body of `e` (its yolk is drawn already) within `rect`, the chorion's part of the frame.
+/// The whole body's outline in px with round head and tail ends.
+fn rounded_outline(ctx: &Ctx, s: &[Station]) -> Vec<[f64; 2]> {
+    let cap = |end: Station, next: Station| -> Vec<[f64; 2]> {
+        let forward = [end.at_um[0] - next.at_um[0], end.at_um[1] - next.at_um[1]];
+        let len = forward[0].hypot(forward[1]).max(1e-9);
+        let forward = [forward[0] / len, forward[1] / len];
+        (1..12)
+            .map(|k| {
+                let a = std::f64::consts::PI * f64::from(k) / 12.0;
+                let (across, ahead) = (-a.cos() * end.half_um, a.sin() * end.half_um);
+                ctx.map.px_from_dish([
+                    end.at_um[0] + across * end.across[0] + ahead * forward[0],
+                    end.at_um[1] + across * end.across[1] + ahead * forward[1],
+                ])
+            })
+            .collect()
+    };
+    let inner = s.iter().map(|st| ctx.map.px_from_dish(st.side(-1.0)));
+    let outer = s.iter().rev().map(|st| ctx.map.px_from_dish(st.side(1.0)));
+    let n = s.len();
+    let tail_cap = cap(s[n - 1], s[n - 2]);
+    let head_cap = cap(s[0], s[1]).into_iter().rev();
+    inner.chain(tail_cap).chain(outer).chain(head_cap).collect()
+}
+
+/// Draw the body of `e` within `rect`, the chorion's part of the frame. The yolk is drawn
+/// already; the epidermis that has covered it since the end of epiboly darkens it a little.
 pub(super) fn draw(
     img: &mut Mat,
     ctx: &Ctx,
@@ -104,11 +130,19 @@ pub(super) fn draw(
 ) -> opencv::Result<()> {
     let p = &ctx.palette;
     let s = stations(e, b);
-    let outline = band(ctx, &s, 0, STATIONS, 1.0);
+    let outline = rounded_outline(ctx, &s);
     let head_end = STATIONS * 16 / 100;
     let head = band(ctx, &s, 0, head_end, 0.95);
-    translucent(img, rect, 0.32, |l| l.fill(&outline, p.shadow))?;
-    translucent(img, rect, 0.22, |l| l.fill(&head, p.shadow))?;
+    translucent(img, rect, 0.12, |l| {
+        l.circle(
+            ctx.map.px_from_dish(e.yolk_center_um),
+            ctx.map.px(e.yolk_radius_um),
+            p.shadow,
+            -1,
+        )
+    })?;
+    translucent(img, rect, 0.45, |l| l.fill(&outline, p.shadow))?;
+    translucent(img, rect, 0.3, |l| l.fill(&head, p.shadow))?;
     add_grain(
         img,
         rect,
@@ -120,19 +154,21 @@ pub(super) fn draw(
     let trunk_from = STATIONS * 18 / 100;
     let notochord = band(ctx, &s, trunk_from, STATIONS * 95 / 100, 0.12);
     translucent(img, rect, 0.25, |l| l.fill(&notochord, p.notochord))?;
+    somites(img, ctx, b, &s[trunk_from..])?;
+    let edge = ctx.map.px(6.0).round().max(1.0) as i32;
+    translucent(img, rect, 0.5, |l| {
+        l.polyline(&outline, true, p.shadow, edge)
+    })?;
+    eyes(img, ctx, b, &s, rect)?;
+    melanophores(img, ctx, e, b, &s)
+}
+
+/// Chevron boundaries of the somites formed so far, head end first.
+fn somites(img: &mut Mat, ctx: &Ctx, b: &CurledBody, trunk: &[Station]) -> opencv::Result<()> {
     let mut layer = Layer {
         mat: img,
         origin: [0.0, 0.0],
     };
-    somites(&mut layer, ctx, b, &s[trunk_from..])?;
-    let edge = mix(p.body_edge, p.shadow, 0.5);
-    layer.polyline(&outline, true, edge, 1)?;
-    eyes(&mut layer, ctx, b, &s)?;
-    melanophores(&mut layer, ctx, e, b, &s)
-}
-
-/// Chevron boundaries of the somites formed so far, head end first.
-fn somites(layer: &mut Layer, ctx: &Ctx, b: &CurledBody, trunk: &[Station]) -> opencv::Result<()> {
     let color = mix(ctx.palette.body_edge, ctx.palette.shadow, 0.3);
     let span = (trunk.len() as f64 * (f64::from(b.somites) / 32.0).min(0.85)) as usize;
     let n = b.somites.max(1) as usize;
@@ -151,8 +187,8 @@ fn somites(layer: &mut Layer, ctx: &Ctx, b: &CurledBody, trunk: &[Station]) -> o
     Ok(())
 }
 
-/// The eyes near the front of the head: a clear optic vesicle early, darker with pigment.
-fn eyes(layer: &mut Layer, ctx: &Ctx, b: &CurledBody, s: &[Station]) -> opencv::Result<()> {
+/// The eyes near the front of the head: a faint optic vesicle early, darker with pigment.
+fn eyes(img: &mut Mat, ctx: &Ctx, b: &CurledBody, s: &[Station], rect: Rect) -> opencv::Result<()> {
     if b.eye_radius_um <= 0.0 {
         return Ok(());
     }
@@ -164,11 +200,13 @@ fn eyes(layer: &mut Layer, ctx: &Ctx, b: &CurledBody, s: &[Station]) -> opencv::
     let laterals: &[f64] = if b.two_eyes { &[-0.5, 0.5] } else { &[0.1] };
     for &lateral in laterals {
         let c = ctx.map.px_from_dish(at.side(lateral));
-        let fill = mix(mix(p.body, p.shadow, 0.35), p.eye, b.eye_pigment);
-        layer.ellipse(c, [r, 0.85 * r], angle, fill, -1)?;
-        layer.ellipse(c, [r, 0.85 * r], angle, mix(p.body_edge, p.shadow, 0.4), 1)?;
+        let axes = [r, 0.85 * r];
+        let dark = 0.2 + 0.75 * b.eye_pigment;
+        translucent(img, rect, dark, |l| l.ellipse(c, axes, angle, p.eye, -1))?;
+        translucent(img, rect, 0.4, |l| l.ellipse(c, axes, angle, p.shadow, 1))?;
         if b.eye_pigment > 0.5 {
-            layer.circle(c, 0.3 * r, p.lens, -1)?;
+            let lens = mix(p.eye, p.lens, 0.5);
+            translucent(img, rect, 0.6, |l| l.circle(c, 0.28 * r, lens, -1))?;
         }
     }
     Ok(())
@@ -176,13 +214,17 @@ fn eyes(layer: &mut Layer, ctx: &Ctx, b: &CurledBody, s: &[Station]) -> opencv::
 
 /// Dendritic melanophores along the trunk, and from about 32 hpf some on the yolk.
 fn melanophores(
-    layer: &mut Layer,
+    img: &mut Mat,
     ctx: &Ctx,
     e: &Embryo,
     b: &CurledBody,
     s: &[Station],
 ) -> opencv::Result<()> {
     let p = &ctx.palette;
+    let mut layer = Layer {
+        mat: img,
+        origin: [0.0, 0.0],
+    };
     let mut rng = ChaCha8Rng::seed_from_u64(e.texture_seed.rotate_left(23));
     let on_yolk = smoothstep(30.0, 36.0, e.hpf) * 0.25;
     for _ in 0..b.melanophores {
@@ -199,10 +241,10 @@ fn melanophores(
         };
         let c = ctx.map.px_from_dish(c_um);
         let color = mix(p.body, p.pigment, rng.random_range(0.5..0.9));
-        layer.circle(c, ctx.map.px(rng.random_range(3.0..6.5)), color, -1)?;
+        layer.circle(c, ctx.map.px(rng.random_range(5.0..10.0)), color, -1)?;
         for _ in 0..rng.random_range(2..5) {
             let a = rng.random_range(0.0..std::f64::consts::TAU);
-            let d = ctx.map.px(rng.random_range(6.0..16.0));
+            let d = ctx.map.px(rng.random_range(10.0..25.0));
             layer.line(c, [c[0] + d * a.cos(), c[1] + d * a.sin()], color, 1)?;
         }
     }

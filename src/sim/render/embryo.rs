@@ -8,6 +8,7 @@ use super::draw::{Layer, add_grain, clip, shaded_disc, tint};
 use super::palette::mix;
 use super::{blastoderm, coagulum, curled};
 use crate::sim::specimen::{Chorion, Embryo};
+use crate::sim::stage::smoothstep;
 use crate::sim::stage::{CellMass, Stage};
 use opencv::core::{Mat, Rect, Scalar};
 
@@ -17,7 +18,12 @@ pub(super) fn draw(img: &mut Mat, ctx: &Ctx, e: &Embryo) -> opencv::Result<()> {
     let c = &e.chorion;
     let center = map.px_from_dish(c.center_um);
     let rc = map.px(c.semi_axes_um[0].max(c.semi_axes_um[1]));
-    let whole = [center[0] - rc, center[1] - rc, center[0] + rc, center[1] + rc];
+    let whole = [
+        center[0] - rc,
+        center[1] - rc,
+        center[0] + rc,
+        center[1] + rc,
+    ];
     let Some(rect) = clip(whole, 4.0, ctx.width, ctx.height) else {
         return Ok(());
     };
@@ -81,7 +87,12 @@ fn supersampled(f: impl Fn(f64, f64) -> f64) -> f64 {
     sum / 9.0
 }
 
-/// The yolk ball: a shaded disc with its fine granular texture.
+/// Width of the dark band where the yolk's edge bends the light out of the objective, as a
+/// fraction of its radius (the real images' "dark rim", 2–4 px at 9 µm/px, whose outer edge
+/// their labels follow), and its darkness at the edge.
+const YOLK_RIM: (f64, f64) = (0.1, 0.7);
+
+/// The yolk ball: a shaded disc with its fine granular texture and the dark band of its edge.
 pub(super) fn yolk(img: &mut Mat, ctx: &Ctx, e: &Embryo) -> opencv::Result<()> {
     let p = &ctx.palette;
     let c = ctx.map.px_from_dish(e.yolk_center_um);
@@ -94,8 +105,19 @@ pub(super) fn yolk(img: &mut Mat, ctx: &Ctx, e: &Embryo) -> opencv::Result<()> {
     shaded_disc(&mut layer, c, r, p.yolk_rim, core)?;
     let bbox = [c[0] - r, c[1] - r, c[0] + r, c[1] + r];
     if let Some(rect) = clip(bbox, 0.0, ctx.width, ctx.height) {
-        add_grain(img, rect, &ctx.optics.fine_grain, e.texture_seed, 12.0, |l| {
-            l.circle(c, r - 1.0, Scalar::all(255.0), -1)
+        add_grain(
+            img,
+            rect,
+            &ctx.optics.fine_grain,
+            e.texture_seed,
+            12.0,
+            |l| l.circle(c, r - 1.0, Scalar::all(255.0), -1),
+        )?;
+        let (width, darkness) = YOLK_RIM;
+        let band = width * r;
+        tint(img, rect, p.shadow, |x, y| {
+            let inside = r - (x - c[0]).hypot(y - c[1]);
+            darkness * smoothstep(-0.7, 0.5, inside) * (1.0 - smoothstep(0.2 * band, band, inside))
         })?;
     }
     Ok(())
@@ -109,7 +131,10 @@ fn cell_mass(img: &mut Mat, ctx: &Ctx, e: &Embryo, cells: &CellMass) -> opencv::
     let ry = ctx.map.px(e.yolk_radius_um);
     let t = ctx.map.px(cells.thickness_um);
     let pole = [cells.animal_pole_rad.cos(), cells.animal_pole_rad.sin()];
-    let cap_center = [yolk_px[0] + pole[0] * t / 2.0, yolk_px[1] + pole[1] * t / 2.0];
+    let cap_center = [
+        yolk_px[0] + pole[0] * t / 2.0,
+        yolk_px[1] + pole[1] * t / 2.0,
+    ];
     let cap_r = ry + t / 2.0;
     let mut layer = Layer {
         mat: img,

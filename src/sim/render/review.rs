@@ -5,8 +5,8 @@ use super::tests::{clean_scene_of, seed_layout, view_of};
 use super::*;
 use crate::sim::{EmbryoMix, Illumination, SceneOptions};
 use opencv::core::{Rect, Size, Vector};
-use opencv::{imgcodecs, imgproc};
 use opencv::prelude::*;
+use opencv::{imgcodecs, imgproc};
 use std::path::Path;
 use std::time::Instant;
 
@@ -153,7 +153,11 @@ fn write_look_comparisons() {
                 Body::Embryo(e) => Some((s, e)),
                 Body::Larva(_) => None,
             })
-            .min_by(|a, b| (a.1.hpf - f64::from(hpf)).abs().total_cmp(&(b.1.hpf - f64::from(hpf)).abs()))
+            .min_by(|a, b| {
+                (a.1.hpf - f64::from(hpf))
+                    .abs()
+                    .total_cmp(&(b.1.hpf - f64::from(hpf)).abs())
+            })
         else {
             continue;
         };

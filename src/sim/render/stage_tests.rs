@@ -86,10 +86,16 @@ fn the_chorion_is_a_thin_dark_line_round_a_slightly_darker_space() {
         inside / outside,
         line / outside
     );
-    assert!((0.6..0.85).contains(&(inside / outside)), "{inside} vs {outside}");
+    assert!(
+        (0.6..0.85).contains(&(inside / outside)),
+        "{inside} vs {outside}"
+    );
     assert!(line / outside < 0.5, "line {line} vs agarose {outside}");
     let beyond = gray_in(&img, [0.0, 600.0], 1.0);
-    assert!(beyond / outside > 0.9, "the line is thin: {beyond} at 25 µm out");
+    assert!(
+        beyond / outside > 0.9,
+        "the line is thin: {beyond} at 25 µm out"
+    );
 }
 
 #[test]
@@ -106,7 +112,10 @@ fn the_blastoderm_is_darker_than_the_bare_yolk() {
     let covered = gray_at(&img, [150.0, 0.0]);
     let bare = gray_at(&img, [-150.0, 0.0]);
     let limb = gray_at(&img, [338.0, 0.0]);
-    println!("{:?}: covered {covered:.0}, bare {bare:.0}, limb {limb:.0}", s.well);
+    println!(
+        "{:?}: covered {covered:.0}, bare {bare:.0}, limb {limb:.0}",
+        s.well
+    );
     assert!(covered < 0.85 * bare, "covered {covered} vs bare {bare}");
     assert!(limb < 0.5 * bare, "the sheet seen edge-on: {limb}");
     let t = truth.specimens.iter().find(|t| t.well == s.well);
@@ -140,8 +149,14 @@ fn the_curled_body_hides_part_of_the_yolk_rim() {
     };
     let under_body = (-150..=-60).step_by(30).map(|d| rim_gray(f64::from(d)));
     let free = (60..=120).step_by(30).map(|d| rim_gray(f64::from(d)));
-    let (under_body, free) = (under_body.fold(0.0, f64::max), free.fold(f64::MAX, f64::min));
-    println!("{:?}: rim under the body ≤ {under_body:.0}, free ≥ {free:.0}", s.well);
+    let (under_body, free) = (
+        under_body.fold(0.0, f64::max),
+        free.fold(f64::MAX, f64::min),
+    );
+    println!(
+        "{:?}: rim under the body ≤ {under_body:.0}, free ≥ {free:.0}",
+        s.well
+    );
     assert!(under_body + 20.0 < free, "{under_body} vs {free}");
     let t = truth.specimens.iter().find(|t| t.well == s.well);
     assert_eq!(t.map(|t| t.look), Some(Look::Curled));
