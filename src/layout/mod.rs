@@ -16,6 +16,11 @@ pub use parse::LayoutError;
 /// documented limit), so the app never walks billions of wells.
 pub const MAX_GRID_LINES: u32 = 1000;
 
+/// Widest span of a layout along x or y (pitch × count), in µm: 1 m, far beyond any stage's
+/// travel (MLS203: 110 × 75 mm), so every well centre stays finite (a choice, not a documented
+/// limit).
+pub const MAX_GRID_EXTENT_UM: f64 = 1_000_000.0;
+
 use serde::Deserialize;
 use std::path::Path;
 

@@ -1,7 +1,7 @@
 //! Reading a MAM layout file (seed 001 Fig. 4–5) and validating it, with errors that name the
 //! file, the 1-based line and the field.
 
-use super::{Groove, MAX_GRID_LINES, MamLayout, SampleKind, Zone};
+use super::{Groove, MAX_GRID_EXTENT_UM, MAX_GRID_LINES, MamLayout, SampleKind, Zone};
 use serde::Deserialize;
 use toml::Spanned;
 
@@ -152,6 +152,19 @@ pub(super) fn parse(text: &str, file: &str) -> Result<MamLayout, LayoutError> {
     }
     let pitch_x_um = rep.positive(&raw.pitch_x_um, "pitch_x_um")?;
     let pitch_y_um = rep.positive(&raw.pitch_y_um, "pitch_y_um")?;
+    for (pitch, count, field, what) in [
+        (&raw.pitch_x_um, columns, "pitch_x_um", "columns"),
+        (&raw.pitch_y_um, rows, "pitch_y_um", "rows"),
+    ] {
+        let extent_um = pitch.get_ref() * f64::from(count);
+        if extent_um > MAX_GRID_EXTENT_UM {
+            let reason = format!(
+                "{count} {what} at {} µm span {extent_um:e} µm, over {MAX_GRID_EXTENT_UM} µm",
+                pitch.get_ref()
+            );
+            return Err(rep.invalid(pitch, field, reason));
+        }
+    }
 
     let mut zones: Vec<Zone> = Vec::with_capacity(raw.zones.len());
     for (i, rz) in raw.zones.iter().enumerate() {
