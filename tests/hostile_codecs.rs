@@ -173,7 +173,9 @@ proptest! {
         prop_assert_eq!(whole.excess(), streamed.excess());
         prop_assert_eq!(whole.is_complete(), streamed.is_complete());
         prop_assert_eq!(
-            whole.reply().len() + whole.excess().len() + usize::from(whole_stream.first() == Some(&b'I')),
+            whole.reply().len()
+                + whole.excess().len()
+                + usize::from(whole_stream.first() == Some(&b'I')),
             whole_stream.len()
         );
     }
@@ -192,7 +194,9 @@ proptest! {
         }
         let mut whole = ReplyReader::for_command(&GetPosition);
         prop_assert!(whole.feed(&stream));
-        let expected = GetPosition.parse_response(whole.reply()).map_err(|e| TestCaseError::fail(e.0))?;
+        let expected = GetPosition
+            .parse_response(whole.reply())
+            .map_err(|e| TestCaseError::fail(e.0))?;
         prop_assert_eq!(expected.drive, drive);
         prop_assert_eq!(expected.microsteps, steps.map(Microsteps));
         for split in 0..=stream.len() {
@@ -258,7 +262,8 @@ proptest! {
     ) {
         let whole = HostDecoder::new().feed(&bytes);
         let mut d = HostDecoder::new();
-        let streamed: Vec<HostCommand> = chunks(&bytes, &cuts).into_iter().flat_map(|p| d.feed(p)).collect();
+        let streamed: Vec<HostCommand> =
+            chunks(&bytes, &cuts).into_iter().flat_map(|p| d.feed(p)).collect();
         prop_assert_eq!(&whole, &streamed);
         prop_assert!(whole.len() <= bytes.len());
     }
@@ -516,7 +521,8 @@ proptest! {
         addr in controller_addr(),
         m in rig_message(),
     ) {
-        let [l0, l1] = u16::try_from(len).map_err(|e| TestCaseError::fail(e.to_string()))?.to_le_bytes();
+        let len = u16::try_from(len).map_err(|e| TestCaseError::fail(e.to_string()))?;
+        let [l0, l1] = len.to_le_bytes();
         let side = receiver(&m);
         let (dest, src) = if side == Side::Host { (HOST, addr) } else { (addr, HOST) };
         let mut stream = vec![0x12, 0x04, l0, l1, dest | LONG_FLAG, src];
@@ -737,6 +743,7 @@ proptest! {
         if let Err(e) = result {
             names_device_and_command(&e, "BBD103 fake", "position counter")?;
         }
-        prop_assert_eq!(d.position_um().map_err(|e| TestCaseError::fail(e.to_string()))?, [1000.0, 1000.0]);
+        let again = d.position_um().map_err(|e| TestCaseError::fail(e.to_string()))?;
+        prop_assert_eq!(again, [1000.0, 1000.0]);
     }
 }

@@ -236,6 +236,13 @@ fn a_layout_too_large_to_walk_is_refused_naming_the_line() {
                 columns = [1, 4294967295]\ngroove = { width_um = 0.5, length_um = 0.5 }\n";
     let e = MamLayout::from_toml_str(text, "huge.toml").expect_err("refused");
     assert!(e.to_string().starts_with("huge.toml line 2: rows"), "{e}");
+    let wide = shipped("layouts/plate-4x6.toml")
+        .replace("pitch_x_um = 4500.0", "pitch_x_um = 1.7976931348623157e308");
+    let e = MamLayout::from_toml_str(&wide, "wide.toml").expect_err("refused");
+    assert!(
+        e.to_string().contains("wide.toml line 8: pitch_x_um"),
+        "{e}"
+    );
 }
 
 // ---------------------------------------------------------------- rig files
@@ -258,8 +265,8 @@ proptest! {
             match RigFile::parse(Path::new("layouts/hostile-rig.toml"), &text) {
                 Ok(rig) => {
                     for a in rig.stage.axes.iter().chain(rig.manipulator.axes.iter()) {
-                        prop_assert!(a.limits_um.min_um.is_finite() && a.limits_um.max_um.is_finite());
-                        prop_assert!(a.limits_um.min_um < a.limits_um.max_um);
+                        let (min, max) = (a.limits_um.min_um, a.limits_um.max_um);
+                        prop_assert!(min.is_finite() && max.is_finite() && min < max);
                         prop_assert!(a.sign == 1.0 || a.sign == -1.0);
                     }
                 }
@@ -426,7 +433,8 @@ proptest! {
         bytes in hostile_bytes(yolk_text()),
     ) {
         let dir = tempfile::tempdir().map_err(|e| TestCaseError::fail(e.to_string()))?;
-        for (i, contents) in [text.into_bytes(), shipped_text.into_bytes(), bytes].iter().enumerate() {
+        let files = [text.into_bytes(), shipped_text.into_bytes(), bytes];
+        for (i, contents) in files.iter().enumerate() {
             let path = file_with(&dir, &format!("yolk-{i}.toml"), contents);
             match YolkParams::load(&path) {
                 Ok(p) => prop_assert!(p.validate().is_ok()),
