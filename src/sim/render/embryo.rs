@@ -4,7 +4,7 @@
 //! (cell mass, blastoderm, curled body) or a dead mass.
 
 use super::Ctx;
-use super::draw::{Layer, add_grain, clip, shaded_disc, tint};
+use super::draw::{Layer, add_grain, clip, shaded_disc, tint, translucent};
 use super::palette::mix;
 use super::{blastoderm, coagulum, curled};
 use crate::sim::specimen::{Chorion, Embryo};
@@ -42,6 +42,10 @@ pub(super) fn draw(img: &mut Mat, ctx: &Ctx, e: &Embryo) -> opencv::Result<()> {
     }
 }
 
+/// On a dark background a clear shell shows the light it scatters, which is less than what it
+/// takes from transmitted light: this fraction of it.
+const DARK_FIELD_SCATTER: f64 = 0.4;
+
 /// Light through the chorion shell (Beer–Lambert over the chord through a spherical shell of
 /// the chorion's thickness, stretched to its oval): the perivitelline space keeps the chorion's
 /// `transmittance`, and its edge, where the line of sight runs along the shell, is a thin dark
@@ -65,6 +69,11 @@ fn chorion(img: &mut Mat, ctx: &Ctx, c: &Chorion, rect: Rect) -> opencv::Result<
         2.0 * (through_outer - through_inner)
     };
     let edge_band_um = 2.0 * c.thickness_um + 2.0 * um_per_px;
+    let strength = if ctx.palette.contrast_sign < 0.0 {
+        1.0
+    } else {
+        DARK_FIELD_SCATTER
+    };
     tint(img, rect, ctx.palette.shadow, |x, y| {
         let d = radius_um(x, y);
         let path = if (d - outer).abs() < edge_band_um {
@@ -72,7 +81,7 @@ fn chorion(img: &mut Mat, ctx: &Ctx, c: &Chorion, rect: Rect) -> opencv::Result<
         } else {
             path_um(d)
         };
-        1.0 - (-mu * path).exp()
+        strength * (1.0 - (-mu * path).exp())
     })
 }
 
@@ -123,8 +132,11 @@ pub(super) fn yolk(img: &mut Mat, ctx: &Ctx, e: &Embryo) -> opencv::Result<()> {
     Ok(())
 }
 
-/// Cells piled on the animal pole (seed 001 Fig. 1c): a cap behind the yolk with a few cell
-/// boundaries, then the yolk in front.
+/// How much light the cell-mass cap takes where it is thickest.
+const CELL_MASS_ABSORPTION: f64 = 0.3;
+
+/// Cells piled on the animal pole (seed 001 Fig. 1c): a translucent cap behind the yolk,
+/// darker than the perivitelline space, with a few cell boundaries, then the yolk in front.
 fn cell_mass(img: &mut Mat, ctx: &Ctx, e: &Embryo, cells: &CellMass) -> opencv::Result<()> {
     let p = &ctx.palette;
     let yolk_px = ctx.map.px_from_dish(e.yolk_center_um);
@@ -136,12 +148,23 @@ fn cell_mass(img: &mut Mat, ctx: &Ctx, e: &Embryo, cells: &CellMass) -> opencv::
         yolk_px[1] + pole[1] * t / 2.0,
     ];
     let cap_r = ry + t / 2.0;
+    let cap_box = [
+        cap_center[0] - cap_r,
+        cap_center[1] - cap_r,
+        cap_center[0] + cap_r,
+        cap_center[1] + cap_r,
+    ];
+    let Some(cap_rect) = clip(cap_box, 2.0, ctx.width, ctx.height) else {
+        return yolk(img, ctx, e);
+    };
+    translucent(img, cap_rect, CELL_MASS_ABSORPTION, |l| {
+        l.circle(cap_center, cap_r, p.shadow, -1)
+    })?;
     let mut layer = Layer {
         mat: img,
         origin: [0.0, 0.0],
     };
-    layer.circle(cap_center, cap_r, p.cell_mass, -1)?;
-    layer.circle(cap_center, cap_r, mix(p.cell_mass, p.yolk_rim, 0.35), 1)?;
+    layer.circle(cap_center, cap_r, mix(p.cell_mass, p.yolk_rim, 0.6), 1)?;
     let boundaries = 1 + (e.texture_seed % 3) as i32;
     for k in 0..boundaries {
         let a = cells.animal_pole_rad + f64::from(k - boundaries / 2) * 0.5;
@@ -150,19 +173,11 @@ fn cell_mass(img: &mut Mat, ctx: &Ctx, e: &Embryo, cells: &CellMass) -> opencv::
             cap_center[0] + cap_r * a.cos(),
             cap_center[1] + cap_r * a.sin(),
         ];
-        layer.line(from, to, mix(p.cell_mass, p.yolk_rim, 0.25), 1)?;
+        layer.line(from, to, mix(p.cell_mass, p.yolk_rim, 0.5), 1)?;
     }
-    let cap_box = [
-        cap_center[0] - cap_r,
-        cap_center[1] - cap_r,
-        cap_center[0] + cap_r,
-        cap_center[1] + cap_r,
-    ];
-    if let Some(r) = clip(cap_box, 0.0, ctx.width, ctx.height) {
-        let seed = e.texture_seed.rotate_left(17);
-        add_grain(img, r, &ctx.optics.fine_grain, seed, 4.0, |l| {
-            l.circle(cap_center, cap_r, Scalar::all(255.0), -1)
-        })?;
-    }
+    let seed = e.texture_seed.rotate_left(17);
+    add_grain(img, cap_rect, &ctx.optics.fine_grain, seed, 4.0, |l| {
+        l.circle(cap_center, cap_r, Scalar::all(255.0), -1)
+    })?;
     yolk(img, ctx, e)
 }

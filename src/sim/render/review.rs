@@ -66,7 +66,10 @@ fn write_review_frames() {
         ("embryo-defocus", defocus),
         ("between-wells", between),
     ];
-    let shots = shots.into_iter().chain(looks(&layout, &scene));
+    let shots = shots
+        .into_iter()
+        .map(|(name, view)| (name.to_string(), view))
+        .chain(looks(&layout, &scene));
     for (name, view) in shots {
         let (img, _) = render(&scene, &view, &CameraModel::default()).expect("render");
         let none = opencv::core::Vector::new();
@@ -78,19 +81,21 @@ fn write_review_frames() {
     }
 }
 
-/// A frame of the first well of each embryo look in `scene`, in bright field.
-fn looks(layout: &crate::layout::MamLayout, scene: &Scene) -> Vec<(&'static str, View)> {
+/// A frame of the first well of each embryo look in `scene`, in bright field and on a dark
+/// background.
+fn looks(layout: &crate::layout::MamLayout, scene: &Scene) -> Vec<(String, View)> {
+    let lights = [
+        ("", Illumination::BrightField),
+        ("-dark", Illumination::DarkBackground),
+    ];
     [Look::CellMass, Look::Epiboly, Look::Curled, Look::Dead]
         .into_iter()
-        .filter_map(|look| {
-            let s = scene.specimens.iter().find(|s| s.look() == look)?;
-            let name = match look {
-                Look::CellMass => "look-cell-mass",
-                Look::Epiboly => "look-epiboly",
-                Look::Curled => "look-curled",
-                _ => "look-dead",
-            };
-            Some((name, view_of(layout, s.well, Illumination::BrightField)))
+        .filter_map(|look| scene.specimens.iter().find(|s| s.look() == look))
+        .flat_map(|s| {
+            lights.map(|(suffix, light)| {
+                let name = format!("look-{}{suffix}", s.look().word().replace(' ', "-"));
+                (name, view_of(layout, s.well, light))
+            })
         })
         .collect()
 }
