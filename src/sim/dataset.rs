@@ -118,11 +118,7 @@ pub fn labelled_frames(
         };
         let (image, all_truth) = render(&scene, &view, camera)?;
         let here = (well.m, well.n);
-        let truth = all_truth
-            .specimens
-            .iter()
-            .find(|s| s.well == here)
-            .cloned();
+        let truth = all_truth.specimens.iter().find(|s| s.well == here).cloned();
         let dead = all_truth.dead.iter().find(|s| s.well == here).cloned();
         frames.push(LabelledFrame {
             well: here,

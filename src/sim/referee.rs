@@ -138,7 +138,11 @@ mod tests {
         let s = &scene.specimens[0];
         let target = s.target_um().expect("a live embryo has a target");
         let v = live.score(stage_over(target), [0.0, 0.0, 10.0]);
-        assert_eq!((v.well, v.hit, v.dead), (Some(s.well), true, false), "{v:?}");
+        assert_eq!(
+            (v.well, v.hit, v.dead),
+            (Some(s.well), true, false),
+            "{v:?}"
+        );
         assert!(v.miss_um < 1e-6);
         assert!(live.dead_wells().is_empty());
 
@@ -148,7 +152,11 @@ mod tests {
         assert_eq!(s.target_um(), None);
         for at in [s.center_um(), layout.well_center_um(s.well.0, s.well.1)] {
             let v = dead.score(stage_over(at), [0.0, 0.0, 10.0]);
-            assert_eq!((v.well, v.hit, v.dead), (Some(s.well), false, true), "{v:?}");
+            assert_eq!(
+                (v.well, v.hit, v.dead),
+                (Some(s.well), false, true),
+                "{v:?}"
+            );
             assert!(v.miss_um.is_infinite());
         }
     }

@@ -191,9 +191,17 @@ mod tests {
                         .hypot(e.yolk_center_um[1] - c.center_um[1]);
                     assert!(d + e.yolk_radius_um < c.semi_axes_um[1] - c.thickness_um);
                     let r = c.mean_radius_um();
-                    assert!((550.0..600.0).contains(&r), "chorion {:.0} µm across", 2.0 * r);
+                    assert!(
+                        (550.0..600.0).contains(&r),
+                        "chorion {:.0} µm across",
+                        2.0 * r
+                    );
                     let [gx0, gy0, gx1, gy1] = s.bbox_um();
-                    assert!(x0 <= gx0 && gx1 <= x1 && y0 <= gy0 && gy1 <= y1, "{:?}", s.well);
+                    assert!(
+                        x0 <= gx0 && gx1 <= x1 && y0 <= gy0 && gy1 <= y1,
+                        "{:?}",
+                        s.well
+                    );
                 }
                 (Body::Larva(l), SampleKind::LarvaHeadUp) => {
                     assert!(l.snout_um[1] < cy && cy < g.center_um[1]);
@@ -217,7 +225,13 @@ mod tests {
                 *looks.entry(s.look()).or_insert(0) += 1;
             }
         }
-        for look in [Look::CellMass, Look::Epiboly, Look::Curled, Look::Dead, Look::Larva] {
+        for look in [
+            Look::CellMass,
+            Look::Epiboly,
+            Look::Curled,
+            Look::Dead,
+            Look::Larva,
+        ] {
             assert!(looks.get(&look).copied().unwrap_or(0) > 0, "{looks:?}");
         }
     }

@@ -37,7 +37,10 @@ impl Chorion {
         let (s, c) = self.angle_rad.sin_cos();
         let to_local = |v: [f64; 2]| [c * v[0] + s * v[1], -s * v[0] + c * v[1]];
         let [a, b] = self.semi_axes_um.map(|r| r - self.thickness_um);
-        let p = to_local([from_um[0] - self.center_um[0], from_um[1] - self.center_um[1]]);
+        let p = to_local([
+            from_um[0] - self.center_um[0],
+            from_um[1] - self.center_um[1],
+        ]);
         let d = to_local([rad.cos(), rad.sin()]);
         let (p, d) = ([p[0] / a, p[1] / b], [d[0] / a, d[1] / b]);
         let qa = d[0] * d[0] + d[1] * d[1];
@@ -202,8 +205,8 @@ fn embryo(well: &Well, mix: &EmbryoMix, rng: &mut ChaCha8Rng) -> Embryo {
     let mean_radius_um = rng.random_range(550.0..600.0);
     let oval = rng.random_range(0.0..0.03);
     let semi_axes_um = [mean_radius_um * (1.0 + oval), mean_radius_um * (1.0 - oval)];
-    let room = (well.groove.width_um.min(well.groove.length_um) / 2.0 - semi_axes_um[0] - 15.0)
-        .max(0.0);
+    let room =
+        (well.groove.width_um.min(well.groove.length_um) / 2.0 - semi_axes_um[0] - 15.0).max(0.0);
     let chorion = Chorion {
         center_um: offset(well.center_um, room * rng.random::<f64>().sqrt(), rng),
         semi_axes_um,
