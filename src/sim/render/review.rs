@@ -110,7 +110,7 @@ fn real_image(dir: &Path, hpf: u32) -> Option<Mat> {
         .ok()?
         .filter_map(Result::ok)
         .find(|e| e.file_name().to_string_lossy().starts_with(&prefix))?;
-    imgcodecs::imread(&entry.path(), imgcodecs::IMREAD_GRAYSCALE).ok()
+    imgcodecs::imread(entry.path(), imgcodecs::IMREAD_GRAYSCALE).ok()
 }
 
 /// `img` (3 µm/px, BGR) cropped round `center_px` and shrunk to the real images' 9 µm/px and
@@ -180,6 +180,6 @@ fn write_look_comparisons() {
         imgproc::resize(&both, &mut big, size, 0.0, 0.0, imgproc::INTER_NEAREST).expect("zoom");
         let name = format!("compare-{}-{hpf}hpf.png", look.word().replace(' ', "-"));
         println!("{name}: simulated {:?} at {:.1} hpf", s.well, e.hpf);
-        imgcodecs::imwrite(&dir.join(name), &big, &Vector::new()).expect("write");
+        imgcodecs::imwrite(dir.join(name), &big, &Vector::new()).expect("write");
     }
 }
