@@ -3,11 +3,11 @@
 //! bubbles, positioning offsets and focus errors). A hit is a centre within half the true yolk
 //! radius of the true yolk centre. Embryos come in the default mix of stages (issue 11:
 //! cell mass, epiboly, curled body), reported per look; dead embryos have no yolk to hit and are
-//! counted apart: the detector must refuse them.
+//! tested apart, on a dish of them: the detector must refuse them.
 
 use microinject::layout::MamLayout;
 use microinject::sim::dataset::{DatasetOptions, LabelledFrame, labelled_frames};
-use microinject::sim::{CameraModel, Look};
+use microinject::sim::{CameraModel, EmbryoMix, Look, SceneOptions};
 use microinject::vision::zebrafish::{Outcome, YolkParams, detect_yolk, detect_yolk_fast};
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -132,18 +132,28 @@ fn without_excessive_dilation_the_transparent_larva_breaks_apart() {
 }
 
 /// A dead embryo has no yolk to inject: the detector must find nothing in its frame, so the
-/// run skips its groove (the referee counts an injection into it as a failure).
+/// run skips its groove (the referee counts an injection into it as a failure). Every embryo
+/// well of the dish holds one here (the default mix has none while the detector injects them).
 #[test]
-#[ignore = "the detector does not refuse dead embryos yet: it finds a yolk in 9 of 9 (issue 11)"]
+#[ignore = "the detector does not refuse dead embryos yet: it finds a yolk in 48 of 48 (issue 11)"]
 fn dead_embryos_are_refused() {
     let camera = CameraModel::default();
     let params = YolkParams {
         um_per_px: camera.um_per_px,
         ..YolkParams::default()
     };
+    let options = DatasetOptions {
+        seed: 21,
+        well_stride: 1,
+        scene: SceneOptions {
+            embryo_mix: EmbryoMix::only(Look::Dead),
+            ..SceneOptions::default()
+        },
+        ..DatasetOptions::default()
+    };
     let (mut refused, mut total) = (0usize, 0usize);
     let mut accepted = Vec::new();
-    for (seed, frame) in accuracy_frames(&camera) {
+    for frame in labelled_frames(&layout(), &camera, &options, 88).unwrap() {
         if frame.dead.is_none() {
             continue;
         }
@@ -151,7 +161,7 @@ fn dead_embryos_are_refused() {
         match detect_yolk_fast(&frame.image, &params).unwrap().outcome {
             Outcome::NotFound { .. } => refused += 1,
             Outcome::Found { center_px, .. } => accepted.push(format!(
-                "seed {seed} well {:?} {:?}: found a yolk at ({:.0}, {:.0}) px",
+                "well {:?} {:?}: found a yolk at ({:.0}, {:.0}) px",
                 frame.well, frame.illumination, center_px[0], center_px[1]
             )),
         }
@@ -160,6 +170,6 @@ fn dead_embryos_are_refused() {
     for a in &accepted {
         println!("  accepted: {a}");
     }
-    assert!(total >= 5, "only {total} dead embryos in view");
+    assert!(total >= 40, "only {total} dead embryos in view");
     assert_eq!(refused, total, "dead embryos taken for live ones");
 }

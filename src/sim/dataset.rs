@@ -1,9 +1,9 @@
 //! Labelled frames from the simulated microscope, for the recognition's accuracy test, the
 //! sample images shipped in `assets/`, and labs that want test data (`microinject sim-frames`).
 //! Each frame is centred near one groove, as after the stage moved a sample into view (seed 001
-//! Fig. 6), with seeded offsets, focus errors and illumination. Embryos come at every stage of
-//! the scene's mix, dead ones included ([`super::stage`]): a dead embryo's frame has no `truth`
-//! (nothing to inject) and its `dead` record instead.
+//! Fig. 6), with seeded offsets, focus errors and illumination. Embryos come at the stages of
+//! the scene's mix ([`super::stage`]); a dead embryo (when the mix has them) has no `truth` in
+//! its frame (nothing to inject) and a `dead` record instead.
 
 use super::{
     CameraModel, DeadSpecimen, GroundTruth, Illumination, Look, Scene, SceneOptions, View, render,

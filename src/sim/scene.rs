@@ -215,12 +215,19 @@ mod tests {
     }
 
     #[test]
-    fn the_default_dish_holds_every_look_and_dead_embryos_have_no_target() {
-        use crate::sim::stage::Look;
+    fn a_dish_with_some_dead_embryos_holds_every_look_and_the_dead_have_no_target() {
+        use crate::sim::stage::{EmbryoMix, Look};
         let layout = seed_layout();
+        let options = SceneOptions {
+            embryo_mix: EmbryoMix {
+                dead: 0.05,
+                ..EmbryoMix::default()
+            },
+            ..SceneOptions::default()
+        };
         let mut looks = std::collections::BTreeMap::new();
         for seed in 0..4 {
-            for s in Scene::generate(&layout, seed, &SceneOptions::default()).specimens {
+            for s in Scene::generate(&layout, seed, &options).specimens {
                 assert_eq!(s.target_um().is_none(), s.look() == Look::Dead);
                 *looks.entry(s.look()).or_insert(0) += 1;
             }
@@ -234,6 +241,8 @@ mod tests {
         ] {
             assert!(looks.get(&look).copied().unwrap_or(0) > 0, "{looks:?}");
         }
+        let default = Scene::generate(&layout, 0, &SceneOptions::default());
+        assert!(default.specimens.iter().all(|s| s.look() != Look::Dead));
     }
 
     #[test]

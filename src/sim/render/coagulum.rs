@@ -4,11 +4,11 @@
 //! no round yolk edge.
 
 use super::Ctx;
-use super::draw::{Layer, add_grain, translucent};
+use super::draw::{Layer, add_grain, around, around_disc, translucent};
 use super::palette::mix;
 use crate::sim::specimen::Embryo;
 use crate::sim::stage::Coagulum;
-use opencv::core::{Mat, Rect, Scalar};
+use opencv::core::{Mat, Scalar};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::f64::consts::TAU;
@@ -34,14 +34,8 @@ fn outline_um(e: &Embryo, m: &Coagulum, phi: f64, scale: f64) -> [f64; 2] {
     ]
 }
 
-/// Draw the mass of `e` within `rect`, the chorion's part of the frame.
-pub(super) fn draw(
-    img: &mut Mat,
-    ctx: &Ctx,
-    e: &Embryo,
-    m: &Coagulum,
-    rect: Rect,
-) -> opencv::Result<()> {
+/// Draw the mass of `e` and the debris round it.
+pub(super) fn draw(img: &mut Mat, ctx: &Ctx, e: &Embryo, m: &Coagulum) -> opencv::Result<()> {
     let p = &ctx.palette;
     let mut rng = ChaCha8Rng::seed_from_u64(e.texture_seed);
     granules(img, ctx, e, m, &mut rng)?;
@@ -51,6 +45,9 @@ pub(super) fn draw(
             ctx.map.px_from_dish(outline_um(e, m, phi, 1.0))
         })
         .collect();
+    let Some(rect) = around(&outline, 4.0, ctx.width, ctx.height) else {
+        return Ok(());
+    };
     translucent(img, rect, m.opacity, |l| l.fill(&outline, p.shadow))?;
     for _ in 0..rng.random_range(5..10) {
         let phi = rng.random_range(0.0..TAU);
@@ -60,7 +57,10 @@ pub(super) fn draw(
         let angle = rng.random_range(0.0..180.0);
         let c = ctx.map.px_from_dish(at);
         let alpha = rng.random_range(0.2..0.5);
-        translucent(img, rect, alpha, |l| {
+        let Some(clump) = around_disc(c, axes[0], 2.0, ctx.width, ctx.height) else {
+            continue;
+        };
+        translucent(img, clump, alpha, |l| {
             l.ellipse(c, axes, angle, p.shadow, -1)
         })?;
     }
@@ -68,7 +68,9 @@ pub(super) fn draw(
         let at = ctx.map.px_from_dish(outline_um(e, m, phi, 0.95));
         let r = ctx.map.px(e.yolk_radius_um * size);
         let pale = mix(p.chorion_fill, p.shadow, 0.3);
-        translucent(img, rect, 0.8, |l| l.circle(at, r, pale, -1))?;
+        if let Some(lobe) = around_disc(at, r, 2.0, ctx.width, ctx.height) {
+            translucent(img, lobe, 0.8, |l| l.circle(at, r, pale, -1))?;
+        }
         let mut layer = Layer {
             mat: img,
             origin: [0.0, 0.0],

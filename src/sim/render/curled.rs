@@ -5,11 +5,11 @@
 //! chorion wall as it lengthens, and melanophores from about 25 hpf.
 
 use super::Ctx;
-use super::draw::{Layer, add_grain, translucent};
+use super::draw::{Layer, add_grain, around, around_disc, translucent};
 use super::palette::mix;
 use crate::sim::specimen::Embryo;
 use crate::sim::stage::{CurledBody, smoothstep};
-use opencv::core::{Mat, Rect, Scalar};
+use opencv::core::{Mat, Scalar};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -119,28 +119,24 @@ fn rounded_outline(ctx: &Ctx, s: &[Station]) -> Vec<[f64; 2]> {
     inner.chain(tail_cap).chain(outer).chain(head_cap).collect()
 }
 
-/// Draw the body of `e` within `rect`, the chorion's part of the frame. The yolk is drawn
-/// already; the epidermis that has covered it since the end of epiboly darkens it a little.
-pub(super) fn draw(
-    img: &mut Mat,
-    ctx: &Ctx,
-    e: &Embryo,
-    b: &CurledBody,
-    rect: Rect,
-) -> opencv::Result<()> {
+/// Draw the body of `e`. The yolk is drawn already; the epidermis that has covered it since the
+/// end of epiboly darkens it a little.
+pub(super) fn draw(img: &mut Mat, ctx: &Ctx, e: &Embryo, b: &CurledBody) -> opencv::Result<()> {
     let p = &ctx.palette;
     let s = stations(e, b);
     let outline = rounded_outline(ctx, &s);
     let head_end = STATIONS * 16 / 100;
     let head = band(ctx, &s, 0, head_end, 0.95);
-    translucent(img, rect, 0.12, |l| {
-        l.circle(
-            ctx.map.px_from_dish(e.yolk_center_um),
-            ctx.map.px(e.yolk_radius_um),
-            p.shadow,
-            -1,
-        )
-    })?;
+    let (yolk, ry) = (
+        ctx.map.px_from_dish(e.yolk_center_um),
+        ctx.map.px(e.yolk_radius_um),
+    );
+    if let Some(rect) = around_disc(yolk, ry, 2.0, ctx.width, ctx.height) {
+        translucent(img, rect, 0.12, |l| l.circle(yolk, ry, p.shadow, -1))?;
+    }
+    let Some(rect) = around(&outline, 4.0, ctx.width, ctx.height) else {
+        return Ok(());
+    };
     translucent(img, rect, 0.45, |l| l.fill(&outline, p.shadow))?;
     translucent(img, rect, 0.3, |l| l.fill(&head, p.shadow))?;
     add_grain(
@@ -159,7 +155,7 @@ pub(super) fn draw(
     translucent(img, rect, 0.5, |l| {
         l.polyline(&outline, true, p.shadow, edge)
     })?;
-    eyes(img, ctx, b, &s, rect)?;
+    eyes(img, ctx, b, &s)?;
     melanophores(img, ctx, e, b, &s)
 }
 
@@ -188,7 +184,7 @@ fn somites(img: &mut Mat, ctx: &Ctx, b: &CurledBody, trunk: &[Station]) -> openc
 }
 
 /// The eyes near the front of the head: a faint optic vesicle early, darker with pigment.
-fn eyes(img: &mut Mat, ctx: &Ctx, b: &CurledBody, s: &[Station], rect: Rect) -> opencv::Result<()> {
+fn eyes(img: &mut Mat, ctx: &Ctx, b: &CurledBody, s: &[Station]) -> opencv::Result<()> {
     if b.eye_radius_um <= 0.0 {
         return Ok(());
     }
@@ -202,6 +198,9 @@ fn eyes(img: &mut Mat, ctx: &Ctx, b: &CurledBody, s: &[Station], rect: Rect) -> 
         let c = ctx.map.px_from_dish(at.side(lateral));
         let axes = [r, 0.85 * r];
         let dark = 0.2 + 0.75 * b.eye_pigment;
+        let Some(rect) = around_disc(c, r, 3.0, ctx.width, ctx.height) else {
+            continue;
+        };
         translucent(img, rect, dark, |l| l.ellipse(c, axes, angle, p.eye, -1))?;
         translucent(img, rect, 0.4, |l| l.ellipse(c, axes, angle, p.shadow, 1))?;
         if b.eye_pigment > 0.5 {

@@ -113,6 +113,37 @@ pub(super) fn clip(bbox: [f64; 4], margin: f64, width: i32, height: i32) -> Opti
     (x1 > x0 && y1 > y0).then(|| Rect::new(x0, y0, x1 - x0, y1 - y0))
 }
 
+/// The part of the frame within `margin` px of `points`, or `None` when they are all outside.
+pub(super) fn around(points: &[[f64; 2]], margin: f64, width: i32, height: i32) -> Option<Rect> {
+    let bbox = points
+        .iter()
+        .fold([f64::MAX, f64::MAX, f64::MIN, f64::MIN], |b, p| {
+            [
+                b[0].min(p[0]),
+                b[1].min(p[1]),
+                b[2].max(p[0]),
+                b[3].max(p[1]),
+            ]
+        });
+    clip(bbox, margin, width, height)
+}
+
+/// The part of the frame within `margin` px of the disc at `c` with radius `r`.
+pub(super) fn around_disc(
+    c: [f64; 2],
+    r: f64,
+    margin: f64,
+    width: i32,
+    height: i32,
+) -> Option<Rect> {
+    clip(
+        [c[0] - r, c[1] - r, c[0] + r, c[1] + r],
+        margin,
+        width,
+        height,
+    )
+}
+
 /// Draw with `paint` on a copy of the image region `rect` and blend it back with opacity `alpha`,
 /// for translucent tissue and glass.
 pub(super) fn translucent(
@@ -196,6 +227,7 @@ pub(super) fn tint(
     color: Scalar,
     alpha: impl Fn(f64, f64) -> f64,
 ) -> opencv::Result<()> {
+    let target = [color[0], color[1], color[2]].map(|c| c.clamp(0.0, 255.0));
     let mut roi = img.roi_mut(rect)?;
     for row in 0..rect.height {
         let y = f64::from(rect.y + row);
@@ -204,7 +236,7 @@ pub(super) fn tint(
             if a > 0.0 {
                 for ch in 0..3 {
                     let v = f64::from(px[ch]);
-                    px[ch] = (v + (color[ch] - v) * a).round().clamp(0.0, 255.0) as u8;
+                    px[ch] = (v + (target[ch] - v) * a + 0.5) as u8;
                 }
             }
         }

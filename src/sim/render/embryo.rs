@@ -36,9 +36,9 @@ pub(super) fn draw(img: &mut Mat, ctx: &Ctx, e: &Embryo) -> opencv::Result<()> {
         }
         Stage::Curled(body) => {
             yolk(img, ctx, e)?;
-            curled::draw(img, ctx, e, body, rect)
+            curled::draw(img, ctx, e, body)
         }
-        Stage::Dead(mass) => coagulum::draw(img, ctx, e, mass, rect),
+        Stage::Dead(mass) => coagulum::draw(img, ctx, e, mass),
     }
 }
 
@@ -68,31 +68,43 @@ fn chorion(img: &mut Mat, ctx: &Ctx, c: &Chorion, rect: Rect) -> opencv::Result<
         let through_inner = (inner * inner - d * d).max(0.0).sqrt();
         2.0 * (through_outer - through_inner)
     };
-    let edge_band_um = 2.0 * c.thickness_um + 2.0 * um_per_px;
     let strength = if ctx.palette.contrast_sign < 0.0 {
         1.0
     } else {
         DARK_FIELD_SCATTER
     };
+    let alpha_by_radius: Vec<f64> = (0..=(outer / LUT_STEP_UM).ceil() as usize)
+        .map(|i| strength * (1.0 - (-mu * path_um(i as f64 * LUT_STEP_UM)).exp()))
+        .collect();
+    let alpha_at = |d: f64| {
+        alpha_by_radius
+            .get((d / LUT_STEP_UM).round() as usize)
+            .copied()
+            .unwrap_or(0.0)
+    };
+    let edge_band_um = 2.0 * c.thickness_um + 2.0 * um_per_px;
     tint(img, rect, ctx.palette.shadow, |x, y| {
         let d = radius_um(x, y);
-        let path = if (d - outer).abs() < edge_band_um {
-            supersampled(|dx, dy| path_um(radius_um(x + dx, y + dy)))
+        if (d - outer).abs() < edge_band_um {
+            supersampled(|dx, dy| alpha_at(radius_um(x + dx, y + dy)))
         } else {
-            path_um(d)
-        };
-        strength * (1.0 - (-mu * path).exp())
+            alpha_at(d)
+        }
     })
 }
 
+/// Radius step of the chorion's table of darkening, µm.
+const LUT_STEP_UM: f64 = 0.1;
+
 /// Mean of `f` over a 3 × 3 grid within one pixel, for the thin chorion line.
 fn supersampled(f: impl Fn(f64, f64) -> f64) -> f64 {
-    let steps = [-1.0 / 3.0, 0.0, 1.0 / 3.0];
-    let sum: f64 = steps
-        .iter()
-        .flat_map(|&dy| steps.iter().map(move |&dx| (dx, dy)))
-        .map(|(dx, dy)| f(dx, dy))
-        .sum();
+    const STEPS: [f64; 3] = [-1.0 / 3.0, 0.0, 1.0 / 3.0];
+    let mut sum = 0.0;
+    for dy in STEPS {
+        for dx in STEPS {
+            sum += f(dx, dy);
+        }
+    }
     sum / 9.0
 }
 
@@ -126,6 +138,9 @@ pub(super) fn yolk(img: &mut Mat, ctx: &Ctx, e: &Embryo) -> opencv::Result<()> {
         let band = width * r;
         tint(img, rect, p.shadow, |x, y| {
             let inside = r - (x - c[0]).hypot(y - c[1]);
+            if inside >= band {
+                return 0.0;
+            }
             darkness * smoothstep(-0.7, 0.5, inside) * (1.0 - smoothstep(0.2 * band, band, inside))
         })?;
     }
