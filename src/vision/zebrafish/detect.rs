@@ -165,14 +165,14 @@ fn run_at_scale(frame: &Mat, p: &YolkParams, render: bool) -> Result<YolkDetecti
     } else {
         None
     };
-    let flat_bg = median_bg.is_some();
+    let flattened = median_bg.is_some();
     let (contrast, rim_contrast) = match envelope_contrast {
         Some(envelope) => (envelope, Some(median_contrast)),
         None => (median_contrast, None),
     };
     let hist = contrast.histogram;
     let mut k = choose_threshold(&hist, p.threshold);
-    if flat_bg && !matches!(p.threshold, ThresholdMode::Fixed(_)) {
+    if flattened && !matches!(p.threshold, ThresholdMode::Fixed(_)) {
         let sigmas = [p.noise_floor_sigmas, p.threshold_ceiling_sigmas];
         k = clamp_to_noise(k, contrast.noise_sigma, sigmas);
     }

@@ -40,8 +40,11 @@ pub struct RimScore {
 
 /// The gradient of the smoothed contrast image of one search window.
 pub struct RimImage {
-    gx: Mat,
-    gy: Mat,
+    /// Row-major x and y gradient, `width` × `height`.
+    gx: Vec<f32>,
+    gy: Vec<f32>,
+    width: i32,
+    height: i32,
     /// Robust 1 σ of one gradient component over the window (its median absolute value /
     /// 0.6745: most of a window is background).
     noise: f64,
@@ -80,13 +83,17 @@ impl RimImage {
             .op(OP)?;
             Ok(out)
         };
-        let (gx, gy) = (sobel(1, 0)?, sobel(0, 1)?);
-        let mut magnitudes: Vec<f32> = gx
-            .data_typed::<f32>()
-            .op(OP)?
-            .iter()
-            .map(|v| v.abs())
-            .collect();
+        let (width, height) = (smooth.cols(), smooth.rows());
+        let as_vec = |m: Mat| -> Result<Vec<f32>, VisionError> {
+            let m = if m.is_continuous() {
+                m
+            } else {
+                m.try_clone().op(OP)?
+            };
+            Ok(m.data_typed::<f32>().op(OP)?.to_vec())
+        };
+        let (gx, gy) = (as_vec(sobel(1, 0)?)?, as_vec(sobel(0, 1)?)?);
+        let mut magnitudes: Vec<f32> = gx.iter().map(|v| v.abs()).collect();
         let noise = if magnitudes.is_empty() {
             0.0
         } else {
@@ -98,6 +105,8 @@ impl RimImage {
         Ok(Self {
             gx,
             gy,
+            width,
+            height,
             noise,
             sign,
         })
@@ -159,7 +168,8 @@ impl RimImage {
     /// direction (cos, sin): minus the radial gradient of a specimen-bright image.
     fn outward_fall(&self, center: [f64; 2], r: f64, cos: f64, sin: f64) -> f64 {
         let (x, y) = (center[0] + r * cos, center[1] + r * sin);
-        -self.sign * (sample(&self.gx, x, y) * cos + sample(&self.gy, x, y) * sin)
+        let at = |grid: &[f32]| sample(grid, self.width, self.height, x, y);
+        -self.sign * (at(&self.gx) * cos + at(&self.gy) * sin)
     }
 }
 
@@ -170,12 +180,8 @@ fn directions() -> impl Iterator<Item = (f64, f64)> {
     })
 }
 
-/// Bilinear sample of a CV_32F image, border replicated.
-fn sample(image: &Mat, x: f64, y: f64) -> f64 {
-    let (w, h) = (image.cols(), image.rows());
-    let Ok(data) = image.data_typed::<f32>() else {
-        return 0.0;
-    };
+/// Bilinear sample of a row-major `w` × `h` grid, border replicated.
+fn sample(data: &[f32], w: i32, h: i32, x: f64, y: f64) -> f64 {
     if w == 0 || h == 0 {
         return 0.0;
     }
