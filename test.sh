@@ -6,4 +6,4 @@ source scripts/setup.sh
 microinject_setup
 # Headless rendering for the UI tests: wgpu on Mesa's CPU Vulkan driver (lavapipe).
 export WGPU_BACKEND="${WGPU_BACKEND:-vulkan}"
-cargo test --all-targets "$@"
+cargo test --all-targets --no-fail-fast "$@"
