@@ -102,6 +102,9 @@ pub enum Command {
         /// Frame i shows well number i·stride (a stride coprime with the well count mixes zones).
         #[arg(long, default_value_t = 1)]
         stride: usize,
+        /// Share of the embryo wells holding a dead (coagulated) embryo, 0–1.
+        #[arg(long, default_value_t = 0.0)]
+        dead_share: f64,
     },
     /// Auto microinjection of a whole layout without a window (seed 001 Fig. 6), journalled
     /// and resumable; needs a user (password on stdin) and a calibrated rig with B taught.
@@ -248,19 +251,25 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
             format,
             layout,
             stride,
+            dead_share,
         }) => {
             use crate::sim::dataset::{DatasetOptions, labelled_frames, write_frames};
             anyhow::ensure!(
                 format == "png" || format == "jpg",
                 "--format must be png or jpg"
             );
+            anyhow::ensure!(
+                (0.0..=1.0).contains(&dead_share),
+                "--dead-share must lie between 0 and 1, not {dead_share}"
+            );
             let layout = crate::layout::MamLayout::load(resolve_shipped(&layout))?;
             let camera = crate::sim::CameraModel::default();
-            let options = DatasetOptions {
+            let mut options = DatasetOptions {
                 seed,
                 well_stride: stride,
                 ..DatasetOptions::default()
             };
+            options.scene.embryo_mix = options.scene.embryo_mix.with_dead_share(dead_share);
             let frames = labelled_frames(&layout, &camera, &options, count)?;
             write_frames(&frames, &camera, &out, &format)?;
             println!("wrote {count} frames and truth.jsonl to {}", out.display());

@@ -109,6 +109,20 @@ impl EmbryoMix {
         }
     }
 
+    /// This mix with dead embryos making up `share` (0–1) of the embryo wells, the living
+    /// looks keeping their proportions (`microinject sim-frames --dead-share`).
+    pub fn with_dead_share(self, share: f64) -> Self {
+        let share = share.clamp(0.0, 1.0);
+        if share >= 1.0 {
+            return Self::only(Look::Dead);
+        }
+        let living = self.cell_mass.max(0.0) + self.epiboly.max(0.0) + self.curled.max(0.0);
+        Self {
+            dead: living * share / (1.0 - share),
+            ..self
+        }
+    }
+
     /// The look for a uniform draw `u` in [0, 1).
     fn pick(&self, u: f64) -> Look {
         let weights = [
@@ -362,6 +376,19 @@ mod tests {
         assert!((share(Look::Epiboly) - 0.20).abs() < 0.03, "{counts:?}");
         assert!((share(Look::Curled) - 0.40).abs() < 0.03, "{counts:?}");
         assert_eq!(share(Look::Dead), 0.0, "{counts:?}");
+    }
+
+    #[test]
+    fn a_dead_share_replaces_that_share_of_the_living_looks() {
+        let mix = EmbryoMix::default().with_dead_share(0.25);
+        let total = mix.cell_mass + mix.epiboly + mix.curled + mix.dead;
+        assert!((mix.dead / total - 0.25).abs() < 1e-12, "{mix:?}");
+        assert!((mix.cell_mass / mix.curled - 1.0).abs() < 1e-12, "{mix:?}");
+        assert_eq!(EmbryoMix::default().with_dead_share(0.0), EmbryoMix::default());
+        assert_eq!(
+            EmbryoMix::default().with_dead_share(1.0),
+            EmbryoMix::only(Look::Dead)
+        );
     }
 
     #[test]
