@@ -16,6 +16,7 @@ pub mod batch;
 pub mod focus;
 pub mod imd;
 pub mod pose;
+pub mod soak;
 pub mod stop;
 
 /// Which benchmark to run.
@@ -35,6 +36,23 @@ pub enum BenchCommand {
         #[arg(long, default_value = DEFAULT_LAYOUT)]
         layout: std::path::PathBuf,
         /// Seed of the simulated dish.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Rig file (every role simulated: virtual rig time).
+        #[arg(long, default_value = crate::cli::DEFAULT_RIG)]
+        rig: std::path::PathBuf,
+    },
+    /// Long runs stay flat (issue 13 item 2): whole MAMs one after the other in one process on
+    /// one journal, set up once, in virtual rig time: resident memory after every sample, the
+    /// journal's integrity check and its outcome count at the end.
+    Soak {
+        /// Whole MAMs to run, each a fresh dish (seed, seed + 1, ...).
+        #[arg(long, default_value_t = 10)]
+        mams: usize,
+        /// MAM layout file.
+        #[arg(long, default_value = DEFAULT_LAYOUT)]
+        layout: std::path::PathBuf,
+        /// Seed of the first simulated dish.
         #[arg(long, default_value_t = 1)]
         seed: u64,
         /// Rig file (every role simulated: virtual rig time).
@@ -93,6 +111,17 @@ pub fn run(which: BenchCommand) -> anyhow::Result<()> {
         BenchCommand::Batch { layout, seed, rig } => {
             batch::run(&resolve_shipped(&rig), &resolve_shipped(&layout), seed)
         }
+        BenchCommand::Soak {
+            mams,
+            layout,
+            seed,
+            rig,
+        } => soak::run(
+            &resolve_shipped(&rig),
+            &resolve_shipped(&layout),
+            mams,
+            seed,
+        ),
         BenchCommand::Pose {
             steps,
             seed,

@@ -1,4 +1,4 @@
-//! The command line: `gui` (default), `user`, `bench`.
+//! The command line: `gui` (default), `user`, `audit`, `bench`.
 
 use crate::app::{AppOptions, MicroinjectApp};
 use crate::auth::{UserCommand, default_users_path, run_user_command};
@@ -77,6 +77,9 @@ pub enum Command {
         /// Users file; default as for the app.
         #[arg(long)]
         users: Option<PathBuf>,
+        /// Journal whose audit trail records each change; default as for the app.
+        #[arg(long)]
+        journal: Option<PathBuf>,
         #[command(subcommand)]
         command: UserCommand,
     },
@@ -112,6 +115,9 @@ pub enum Command {
     /// Set a rig up without a window: visual calibration of the pixel scale, then injection
     /// point B found in the image; both stored in the journal for the rig and objective.
     Calibrate(RigArgs),
+    /// The journal's audit trail (issue 13 item 4): who changed what, when, old and new value;
+    /// printed, or written as CSV.
+    Audit(crate::store::audit_cli::AuditArgs),
     /// Headless benchmarks.
     Bench {
         #[command(subcommand)]
@@ -164,7 +170,9 @@ impl RigArgs {
     }
 
     /// Log `--user` in with the password on the first line of standard input, counted in the
-    /// lock file beside the users file; empty input is refused without counting an attempt.
+    /// lock file beside the users file and recorded in the journal's audit trail (a journal
+    /// that cannot record it stops the command); empty input is refused without counting an
+    /// attempt.
     pub fn log_in(&self) -> anyhow::Result<crate::auth::Session> {
         let users = self.users.clone().unwrap_or_else(default_users_path);
         let mut password = String::new();
@@ -172,7 +180,11 @@ impl RigArgs {
             anyhow::bail!("{}: no password on standard input", self.user);
         }
         let password = password.trim_end_matches(['\n', '\r']);
-        let logged_in = crate::auth::log_in_headless(&users, &self.user, password)?;
+        let outcome = crate::auth::log_in_headless(&users, &self.user, password);
+        let journal = self.journal.clone().unwrap_or_else(default_journal);
+        let event = crate::store::audit::headless_login_event(&self.user, &outcome);
+        crate::store::audit::record_in(&journal, &event)?;
+        let logged_in = outcome?;
         if let Some(corrupt) = &logged_in.corrupt_lock_file {
             tracing::warn!("{corrupt}");
         }
@@ -240,9 +252,15 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         None => run_gui(&cli.gui),
         Some(Command::Gui(args)) => run_gui(&args),
-        Some(Command::User { users, command }) => {
-            run_user_command(command, &users.unwrap_or_else(default_users_path))
-        }
+        Some(Command::User {
+            users,
+            journal,
+            command,
+        }) => run_user_command(
+            command,
+            &users.unwrap_or_else(default_users_path),
+            &journal.unwrap_or_else(default_journal),
+        ),
         Some(Command::Replay(args)) => run_replay(&args),
         Some(Command::SimFrames {
             out,
@@ -288,6 +306,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
             );
             Ok(())
         }
+        Some(Command::Audit(args)) => crate::store::audit_cli::run(&args, &default_journal()),
         Some(Command::Bench { which }) => crate::bench::run(which),
         Some(Command::SimDevices { link_dir }) => {
             crate::sim::pty::run_sim_devices(link_dir.as_deref())

@@ -44,6 +44,13 @@ impl MicroinjectApp {
                 if let Some(s) = self.session.take() {
                     self.status
                         .push(LogLevel::Info, format!("{} logged out", s.user));
+                    let what = format!("user {}", s.user);
+                    let event = crate::store::AuditEvent::new(
+                        &s.user,
+                        crate::store::AuditKind::Logout,
+                        what,
+                    );
+                    self.record_audit(event);
                 }
             }
             Command::ToggleHelp => self.help_open = !self.help_open,

@@ -12,8 +12,8 @@ use std::time::SystemTime;
 
 /// Argon2 work running on a worker thread; its result arrives on the channel.
 enum Pending {
-    /// A login attempt ([`crate::auth::log_in`]).
-    Checking(Receiver<Result<LoggedIn, LoginFailed>>),
+    /// A login attempt ([`crate::auth::log_in`]), and why its audit row was not written.
+    Checking(Receiver<(Result<LoggedIn, LoginFailed>, Option<String>)>),
     /// The first administrator `name` being hashed and saved; the users file as saved.
     Creating {
         name: String,
@@ -35,9 +35,20 @@ pub struct LoginDialog {
     pending: Option<Pending>,
     /// Warnings for the running status (a malformed lock file that was rewritten).
     notes: Vec<String>,
+    /// The journal whose audit trail records every attempt (the main window's; none in a test
+    /// of the window alone).
+    journal: Option<PathBuf>,
 }
 
 impl LoginDialog {
+    /// A closed Login window whose attempts are recorded in the audit trail of `journal`.
+    pub fn recording_in(journal: PathBuf) -> Self {
+        Self {
+            journal: Some(journal),
+            ..Self::default()
+        }
+    }
+
     /// Draw the window and take the worker's answer if it came; returns a session when a login
     /// succeeded.
     pub fn show(
@@ -84,22 +95,10 @@ impl LoginDialog {
             Pending::Checking(rx) => match rx.try_recv() {
                 Err(TryRecvError::Empty) => return None,
                 Err(TryRecvError::Disconnected) => self.message = gone(),
-                Ok(Ok(logged_in)) => {
-                    self.pending = None;
-                    self.message = None;
-                    self.notes
-                        .extend(logged_in.corrupt_lock_file.map(|e| e.to_string()));
-                    return Some(logged_in.session);
+                Ok((outcome, unrecorded)) => {
+                    self.notes.extend(unrecorded);
+                    return self.checked(outcome);
                 }
-                Ok(Err(LoginFailed::Refused {
-                    reason,
-                    corrupt_lock_file,
-                    ..
-                })) => {
-                    self.notes.extend(corrupt_lock_file.map(|e| e.to_string()));
-                    self.message = Some(reason.to_string());
-                }
-                Ok(Err(e)) => self.message = Some(e.to_string()),
             },
             Pending::Creating { name, rx } => match rx.try_recv() {
                 Err(TryRecvError::Empty) => return None,
@@ -114,6 +113,29 @@ impl LoginDialog {
             },
         }
         self.pending = None;
+        None
+    }
+
+    /// The answer of a login attempt: the session, or why it was refused in the window.
+    fn checked(&mut self, outcome: Result<LoggedIn, LoginFailed>) -> Option<Session> {
+        self.pending = None;
+        match outcome {
+            Ok(logged_in) => {
+                self.message = None;
+                self.notes
+                    .extend(logged_in.corrupt_lock_file.map(|e| e.to_string()));
+                return Some(logged_in.session);
+            }
+            Err(LoginFailed::Refused {
+                reason,
+                corrupt_lock_file,
+                ..
+            }) => {
+                self.notes.extend(corrupt_lock_file.map(|e| e.to_string()));
+                self.message = Some(reason.to_string());
+            }
+            Err(e) => self.message = Some(e.to_string()),
+        }
         None
     }
 
@@ -153,19 +175,20 @@ impl LoginDialog {
         }
     }
 
-    /// Check the typed name and password on a worker thread, counted in the lock file.
+    /// Check the typed name and password on a worker thread, counted in the lock file and
+    /// recorded in the audit trail.
     fn start_check(&mut self, ctx: &egui::Context, users: PathBuf) {
         let (tx, rx) = crossbeam_channel::bounded(1);
         let name = self.name.clone();
         let password = std::mem::take(&mut self.password);
-        let ctx = ctx.clone();
+        let (ctx, journal) = (ctx.clone(), self.journal.clone());
         std::thread::spawn(move || {
-            let _ = tx.send(crate::auth::log_in(
-                &users,
-                &name,
-                &password,
-                SystemTime::now(),
-            ));
+            let outcome = crate::auth::log_in(&users, &name, &password, SystemTime::now());
+            let event = crate::store::audit::login_event(&name, outcome.as_ref());
+            let unrecorded = journal
+                .and_then(|j| crate::store::audit::record_in(&j, &event).err())
+                .map(|e| format!("login of {name} not in the audit trail: {e}"));
+            let _ = tx.send((outcome, unrecorded));
             ctx.request_repaint();
         });
         self.message = None;
@@ -217,7 +240,7 @@ impl LoginDialog {
         let (tx, rx) = crossbeam_channel::bounded(1);
         let name = self.name.clone();
         let password = self.password.clone();
-        let ctx = ctx.clone();
+        let (ctx, journal) = (ctx.clone(), self.journal.clone());
         let admin = name.clone();
         std::thread::spawn(move || {
             let saved = UserStore::load(&users).and_then(|mut store| {
@@ -225,6 +248,14 @@ impl LoginDialog {
                 store.save()?;
                 Ok(store)
             });
+            if let (Ok(_), Some(journal)) = (&saved, journal) {
+                use crate::store::{AuditEvent, AuditKind};
+                let event = AuditEvent::new(&admin, AuditKind::UserAdded, format!("user {admin}"))
+                    .new_value("admin (the first account)");
+                if let Err(e) = crate::store::audit::record_in(&journal, &event) {
+                    tracing::warn!("first account {admin} not in the audit trail: {e}");
+                }
+            }
             let _ = tx.send(saved);
             ctx.request_repaint();
         });

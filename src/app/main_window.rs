@@ -85,6 +85,8 @@ pub struct MicroinjectApp {
     pub(super) session: Option<Session>,
     pub(super) login: LoginDialog,
     pub(super) users_window: UsersWindow,
+    pub(super) audit_window: super::audit_window::AuditWindow,
+    pub(super) parameter_audit: super::audit_params::ParameterAudit,
     pub(super) buttons: FunctionButtons,
     pub(super) params: Parameters,
     pub(super) vision_params: VisionParameters,
@@ -156,8 +158,10 @@ impl MicroinjectApp {
             vision,
             users,
             session: None,
-            login: LoginDialog::default(),
-            users_window: UsersWindow::default(),
+            login: LoginDialog::recording_in(options.rig.journal_path.clone()),
+            users_window: UsersWindow::recording_in(options.rig.journal_path.clone()),
+            audit_window: Default::default(),
+            parameter_audit: Default::default(),
             buttons: FunctionButtons,
             params,
             vision_params: VisionParameters {
@@ -258,6 +262,8 @@ impl MicroinjectApp {
                 "No visual calibration for this objective yet: run Visual calibration",
             ),
         }
+        let read = (&self.params, &self.vision_params.params);
+        self.parameter_audit.baseline(read);
         self.rig = Some(rig);
     }
 
@@ -298,6 +304,11 @@ impl MicroinjectApp {
         &self.vision_params.params
     }
 
+    /// The Audit window.
+    pub fn audit_window(&self) -> &super::audit_window::AuditWindow {
+        &self.audit_window
+    }
+
     /// The IMD workflow window.
     pub fn imd(&self) -> &ImdWindow {
         &self.imd
@@ -331,6 +342,8 @@ impl MicroinjectApp {
         }
         self.users_window
             .ui(&ctx, self.session.as_ref(), &mut self.users);
+        self.audit_window
+            .ui(&ctx, self.session.as_ref(), &self.journal_path);
         egui::Window::new("Help")
             .open(&mut self.help_open)
             .show(&ctx, super::help::help_ui);
@@ -338,6 +351,7 @@ impl MicroinjectApp {
         for command in commands {
             self.execute(command, &ctx);
         }
+        self.audit_parameters(&ctx);
         self.record_frame_time(started);
         if matches!(
             self.status.state,
@@ -389,6 +403,7 @@ impl MicroinjectApp {
             session,
             imd,
             users_window,
+            audit_window,
             ..
         } = self;
         egui::Panel::top("region1_function_buttons").show(ui, |ui| {
@@ -400,6 +415,7 @@ impl MicroinjectApp {
                 };
                 ui.toggle_value(&mut imd.open, "IMD workflow");
                 users_window.toggle_ui(ui, session.as_ref());
+                audit_window.toggle_ui(ui, session.as_ref());
             });
             buttons.ui(ui, &state, commands);
         });

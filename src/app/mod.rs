@@ -2,6 +2,8 @@
 //! Regions draw state and emit [`command::Command`]s; the main window runs them at the end of the
 //! frame. Nothing here blocks or owns a device.
 
+mod audit_params;
+pub mod audit_window;
 pub mod command;
 pub mod data_display;
 mod drain;

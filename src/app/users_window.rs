@@ -4,6 +4,7 @@
 //! kept; the window shows "saving…" meanwhile and never blocks.
 
 use crate::auth::{AuthError, Permission, Role, Session, UserStore, may};
+use crate::store::{AuditEvent, AuditKind};
 use crossbeam_channel::{Receiver, TryRecvError};
 use egui::Ui;
 use std::path::{Path, PathBuf};
@@ -35,6 +36,9 @@ pub struct UsersWindow {
     /// What the last change did, or why it failed.
     message: Option<String>,
     pending: Option<Receiver<Changed>>,
+    /// The journal whose audit trail records each change (the main window's; none in a test of
+    /// the window alone).
+    journal: Option<PathBuf>,
 }
 
 impl Default for UsersWindow {
@@ -47,11 +51,20 @@ impl Default for UsersWindow {
             repeat: String::new(),
             message: None,
             pending: None,
+            journal: None,
         }
     }
 }
 
 impl UsersWindow {
+    /// A closed Users window whose changes are recorded in the audit trail of `journal`.
+    pub fn recording_in(journal: PathBuf) -> Self {
+        Self {
+            journal: Some(journal),
+            ..Self::default()
+        }
+    }
+
     /// The "Users" toggle for the top bar, shown only to a user who may manage users.
     pub fn toggle_ui(&mut self, ui: &mut Ui, session: Option<&Session>) {
         if may_manage(session) {
@@ -167,19 +180,21 @@ impl UsersWindow {
             }
         });
         if let Some(change) = change {
-            self.start(ui.ctx(), store.path().to_owned(), change);
+            self.start(ui.ctx(), store.path().to_owned(), change, me);
         }
         if let Some(m) = &self.message {
             ui.label(m);
         }
     }
 
-    /// Apply `change` to the users file at `path` on a worker thread.
-    fn start(&mut self, ctx: &egui::Context, path: PathBuf, change: Change) {
+    /// Apply `change` by `me` to the users file at `path` on a worker thread, and record it in
+    /// the journal's audit trail.
+    fn start(&mut self, ctx: &egui::Context, path: PathBuf, change: Change, me: &str) {
         let (tx, rx) = crossbeam_channel::bounded(1);
         let ctx = ctx.clone();
+        let (journal, me) = (self.journal.clone(), me.to_owned());
         std::thread::spawn(move || {
-            let _ = tx.send(apply(&path, change));
+            let _ = tx.send(apply(&path, change, journal.as_deref(), &me));
             ctx.request_repaint();
         });
         self.message = None;
@@ -191,24 +206,38 @@ fn may_manage(session: Option<&Session>) -> bool {
     session.is_some_and(|s| may(s.role, Permission::ManageUsers))
 }
 
-/// Load the users file as it is now, apply `change`, save it (argon2 hashing for an add).
-fn apply(path: &Path, change: Change) -> Changed {
+/// Load the users file as it is now, apply `change`, save it (argon2 hashing for an add), then
+/// record it by `me` in the audit trail of `journal`.
+fn apply(path: &Path, change: Change, journal: Option<&Path>, me: &str) -> Changed {
     let mut store = UserStore::load(path)?;
-    let words = match change {
+    let role_of = |store: &UserStore, name: &str| {
+        let user = store.list().into_iter().find(|u| u.name == name);
+        user.map(|u| u.role.as_str())
+    };
+    let (words, event) = match change {
         Change::Add {
             name,
             password,
             role,
         } => {
             store.add(&name, &password, role)?;
-            format!("Added {role} {name}.")
+            let event = AuditEvent::new(me, AuditKind::UserAdded, format!("user {name}"))
+                .new_value(role.as_str());
+            (format!("Added {role} {name}."), event)
         }
         Change::Remove { name } => {
+            let mut event = AuditEvent::new(me, AuditKind::UserRemoved, format!("user {name}"));
+            event.old = role_of(&store, &name).map(str::to_owned);
             store.remove(&name)?;
-            format!("Removed {name}.")
+            (format!("Removed {name}."), event)
         }
     };
     store.save()?;
+    let recorded = journal.map(|j| crate::store::audit::record_in(j, &event));
+    let words = match recorded {
+        Some(Err(e)) => format!("{words} Not in the audit trail: {e}"),
+        _ => words,
+    };
     Ok((store, words))
 }
 

@@ -1,5 +1,6 @@
 //! `microinject user add | remove | list`: manage the users file behind seed 001's login from
-//! the command line. Passwords are read without echo (or from stdin) and never printed.
+//! the command line. Passwords are read without echo (or from stdin) and never printed; each
+//! change is recorded in the journal's audit trail.
 
 use std::ffi::OsString;
 use std::io::{BufRead, Write};
@@ -9,6 +10,7 @@ use anyhow::{Context, bail};
 
 use crate::auth::role::Role;
 use crate::auth::users::UserStore;
+use crate::store::{AuditEvent, AuditKind};
 
 /// Where the users file lives: `$MICROINJECT_USERS`, else
 /// `$XDG_CONFIG_HOME/microinject/users.toml`, else `$HOME/.config/microinject/users.toml`,
@@ -53,16 +55,32 @@ pub enum UserCommand {
     List,
 }
 
-/// Run one `user` subcommand against the users file at `path`, saving it after a change.
-pub fn run_user_command(cmd: UserCommand, path: &Path) -> anyhow::Result<()> {
+/// Run one `user` subcommand against the users file at `path`, saving it after a change, and
+/// record the change in the audit trail of `journal` (by the shell's `$USER`).
+pub fn run_user_command(cmd: UserCommand, path: &Path, journal: &Path) -> anyhow::Result<()> {
     let stdin = std::io::stdin();
-    execute(
+    let change = execute(
         cmd,
         path,
         &mut stdin.lock(),
         &mut std::io::stdout().lock(),
         &prompt_twice,
-    )
+    )?;
+    if let Some(event) = change {
+        crate::store::audit::record_in(journal, &event).with_context(|| {
+            format!(
+                "{} was saved, but not recorded in the audit trail",
+                path.display()
+            )
+        })?;
+    }
+    Ok(())
+}
+
+/// Who runs a `user` command: the shell's user.
+fn shell_user() -> String {
+    let name = std::env::var("USER").unwrap_or_else(|_| "unknown".into());
+    format!("{name} (shell)")
 }
 
 /// Ask twice on the terminal, without echo; a mismatch is an error.
@@ -83,9 +101,10 @@ fn execute(
     stdin: &mut dyn BufRead,
     out: &mut dyn Write,
     prompt: &dyn Fn(&str) -> anyhow::Result<String>,
-) -> anyhow::Result<()> {
+) -> anyhow::Result<Option<AuditEvent>> {
     let mut store = UserStore::load(path)?;
-    match cmd {
+    let what = |name: &str| format!("user {name}");
+    let change = match cmd {
         UserCommand::Add {
             name,
             role,
@@ -103,11 +122,23 @@ fn execute(
             store.add(&name, &password, role)?;
             store.save()?;
             writeln!(out, "Added {role} {name} to {}.", path.display())?;
+            Some(
+                AuditEvent::new(&shell_user(), AuditKind::UserAdded, what(&name))
+                    .new_value(role.as_str()),
+            )
         }
         UserCommand::Remove { name } => {
+            let role = store
+                .list()
+                .into_iter()
+                .find(|u| u.name == name)
+                .map(|u| u.role);
             store.remove(&name)?;
             store.save()?;
             writeln!(out, "Removed {name} from {}.", path.display())?;
+            let mut event = AuditEvent::new(&shell_user(), AuditKind::UserRemoved, what(&name));
+            event.old = role.map(|r| r.as_str().to_owned());
+            Some(event)
         }
         UserCommand::List => {
             if store.is_empty() {
@@ -116,9 +147,10 @@ fn execute(
             for user in store.list() {
                 writeln!(out, "{}\t{}", user.name, user.role)?;
             }
+            None
         }
-    }
-    Ok(())
+    };
+    Ok(change)
 }
 
 #[cfg(test)]

@@ -330,7 +330,7 @@ pub fn run_headless(
     let mut params = BatchParams::new(points, scale, yolk_params_at(&scale), o.images.clone());
     params.pace = o.pace;
     let job = match resume {
-        Some(id) => resume_run(&mut journal, id)?.0,
+        Some(id) => resume_run(&mut journal, id, &o.operator)?.0,
         None => {
             let layout_path =
                 std::fs::canonicalize(&o.rig.layout).unwrap_or_else(|_| o.rig.layout.clone());

@@ -23,9 +23,9 @@ pub enum ExportError {
     },
 }
 
-/// A CSV field, quoted when it holds a comma, quote or line break.
-fn field(s: &str) -> String {
-    if s.contains([',', '"', '\n']) {
+/// A CSV field, quoted when it holds a comma, quote or line break (RFC 4180).
+pub(super) fn field(s: &str) -> String {
+    if s.contains([',', '"', '\n', '\r']) {
         format!("\"{}\"", s.replace('"', "\"\""))
     } else {
         s.to_string()

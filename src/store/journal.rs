@@ -1,6 +1,7 @@
 //! The SQLite journal of seed 001's batch runs (Fig. 6, Table 3): opened in WAL mode with
 //! `synchronous = FULL`, so a row committed before a physical action survives a kill.
 
+use super::audit::{AuditEvent, AuditKind};
 use rusqlite::{Connection, OptionalExtension, params};
 use std::path::{Path, PathBuf};
 
@@ -164,7 +165,8 @@ impl Journal {
                 journal
                     .conn
                     .busy_timeout(std::time::Duration::from_secs(5))?;
-                journal.conn.execute_batch(SCHEMA)
+                journal.conn.execute_batch(SCHEMA)?;
+                journal.conn.execute_batch(super::audit::AUDIT_SCHEMA)
             });
         journal.check("create the schema", setup)?;
         journal.add_missing_columns()?;
@@ -190,6 +192,19 @@ impl Journal {
         Ok(())
     }
 
+    /// SQLite's own check of the whole file (`PRAGMA integrity_check`): `ok` when it is sound,
+    /// else its list of problems, one a line.
+    pub fn integrity_check(&self) -> Result<String, JournalError> {
+        let rows = self
+            .conn
+            .prepare("PRAGMA integrity_check")
+            .and_then(|mut s| {
+                s.query_map([], |r| r.get::<_, String>(0))?
+                    .collect::<Result<Vec<_>, _>>()
+            });
+        Ok(self.check("check its integrity", rows)?.join("\n"))
+    }
+
     /// The journal file.
     pub fn path(&self) -> &Path {
         &self.file
@@ -208,7 +223,7 @@ impl Journal {
         })
     }
 
-    /// Record a new run and its parameters; returns its id.
+    /// Record a new run and its parameters, with its audit row; returns its id.
     pub fn start_run(&mut self, run: &NewRun) -> Result<RunId, JournalError> {
         let conn = &mut self.conn;
         let result = (|| {
@@ -234,6 +249,18 @@ impl Journal {
                     params![id, name, value],
                 )?;
             }
+            let what = format!(
+                "run {id}: {} on {} (seed {})",
+                run.layout_name, run.rig, run.seed
+            );
+            let settings: Vec<String> = run
+                .parameters
+                .iter()
+                .map(|(name, value)| format!("{name} = {value}"))
+                .collect();
+            let event = AuditEvent::new(&run.operator, AuditKind::RunStarted, what)
+                .new_value(settings.join("; "));
+            super::audit::insert(&tx, &event, unix_now_s())?;
             tx.commit().map(|()| id)
         })();
         self.check("start a run", result)
@@ -323,7 +350,8 @@ impl Journal {
         }
     }
 
-    /// Store a pixel → stage calibration for an objective/zoom (row-major 2 × 2, µm per px).
+    /// Store a pixel → stage calibration for an objective/zoom (row-major 2 × 2, µm per px), with
+    /// its audit row (the calibration it replaces and the new one).
     pub fn save_calibration(
         &mut self,
         objective: &str,
@@ -331,12 +359,29 @@ impl Journal {
         stage_from_pixel: [[f64; 2]; 2],
     ) -> Result<(), JournalError> {
         let json = serde_json::json!(stage_from_pixel).to_string();
-        let r = self.conn.execute(
-            "INSERT INTO calibrations (objective, created_unix_s, operator, stage_from_pixel) \
-             VALUES (?1, ?2, ?3, ?4)",
-            params![objective, unix_now_s(), operator, json],
-        );
-        self.check("save a calibration", r).map(|_| ())
+        let old = self
+            .latest_calibration(objective)?
+            .map(|m| serde_json::json!(m).to_string());
+        let mut event = AuditEvent::new(
+            operator,
+            AuditKind::Calibration,
+            format!("stage from pixel (µm/px), objective {objective}"),
+        )
+        .new_value(json.clone());
+        event.old = old;
+        let conn = &mut self.conn;
+        let r = (|| {
+            let tx = conn.transaction()?;
+            let now = unix_now_s();
+            tx.execute(
+                "INSERT INTO calibrations (objective, created_unix_s, operator, stage_from_pixel) \
+                 VALUES (?1, ?2, ?3, ?4)",
+                params![objective, now, operator, json],
+            )?;
+            super::audit::insert(&tx, &event, now)?;
+            tx.commit()
+        })();
+        self.check("save a calibration", r)
     }
 
     /// The newest calibration stored for `objective`, if any.

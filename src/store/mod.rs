@@ -7,14 +7,19 @@
 //! |---|---|
 //! | [`journal`] | opening, schema, runs, parameters, calibrations, N_sur entry |
 //! | [`attempts`] | one row per groove: intent before the puncture, outcome after |
+//! | [`audit`] | the audit trail: who changed what, when, old and new value; its CSV |
+//! | [`audit_cli`] | `microinject audit`: the trail printed or exported as CSV |
 //! | [`taught`] | injection point B taught per rig and objective |
 //! | [`export`] | CSV of a run's attempts and its Table 3 rows |
 
 pub mod attempts;
+pub mod audit;
+pub mod audit_cli;
 pub mod export;
 pub mod journal;
 pub mod taught;
 
 pub use attempts::{Attempt, Completion, Outcome};
+pub use audit::{AuditEvent, AuditKind, AuditRow};
 pub use journal::{Journal, JournalError, NewRun, RunId, RunInfo};
 pub use taught::{TaughtBy, TaughtPoint};

@@ -3,6 +3,7 @@
 //! so that a later run, in the app or headless, starts from the point the operator taught and
 //! never from a guess. Standby point A follows from B ([`crate::workflow::InjectionPoints`]).
 
+use super::audit::{AuditEvent, AuditKind};
 use super::journal::{Journal, JournalError, unix_now_s};
 use rusqlite::{OptionalExtension, params};
 
@@ -46,7 +47,8 @@ pub struct TaughtPoint {
 }
 
 impl Journal {
-    /// Store injection point B for `rig` and `objective`.
+    /// Store injection point B for `rig` and `objective`, with its audit row (the point it
+    /// replaces and the new one).
     pub fn save_injection_point(
         &mut self,
         rig: &str,
@@ -55,21 +57,41 @@ impl Journal {
         how: TaughtBy,
         b_um: [f64; 3],
     ) -> Result<(), JournalError> {
-        let r = self.conn.execute(
-            "INSERT INTO taught_points (rig, objective, created_unix_s, operator, how, b_x_um, \
-             b_y_um, b_z_um) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8)",
-            params![
-                rig,
-                objective,
-                unix_now_s(),
-                operator,
-                how.as_str(),
-                b_um[0],
-                b_um[1],
-                b_um[2]
-            ],
-        );
-        self.check("store injection point B", r).map(|_| ())
+        let um = |p: [f64; 3]| format!("({:.1}, {:.1}, {:.1}) µm", p[0], p[1], p[2]);
+        let mut event = AuditEvent::new(
+            operator,
+            AuditKind::TaughtPoint,
+            format!(
+                "injection point B by {}, rig {rig}, objective {objective}",
+                how.as_str()
+            ),
+        )
+        .new_value(um(b_um));
+        event.old = self
+            .injection_point(rig, objective)?
+            .map(|p| um(p.injection_point_um));
+        let conn = &mut self.conn;
+        let r = (|| {
+            let tx = conn.transaction()?;
+            let now = unix_now_s();
+            tx.execute(
+                "INSERT INTO taught_points (rig, objective, created_unix_s, operator, how, \
+                 b_x_um, b_y_um, b_z_um) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8)",
+                params![
+                    rig,
+                    objective,
+                    now,
+                    operator,
+                    how.as_str(),
+                    b_um[0],
+                    b_um[1],
+                    b_um[2]
+                ],
+            )?;
+            super::audit::insert(&tx, &event, now)?;
+            tx.commit()
+        })();
+        self.check("store injection point B", r)
     }
 
     /// The newest injection point B taught for `rig` and `objective`, if any.

@@ -163,7 +163,7 @@ fn run_auto(
         env.image_dir.clone(),
     );
     let job = match request.resume {
-        Some(run) => resume_run(&mut journal, run)?.0,
+        Some(run) => resume_run(&mut journal, run, &request.operator)?.0,
         None => {
             let labels = RunLabels {
                 layout_path: &env.layout_path,

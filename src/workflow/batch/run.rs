@@ -11,7 +11,7 @@ use super::sample::Cycle;
 use super::start::BatchJob;
 use crate::devices::DeviceError;
 use crate::layout::LayoutError;
-use crate::store::{Journal, JournalError, RunId};
+use crate::store::{AuditEvent, AuditKind, Journal, JournalError, RunId};
 use crate::tasks::{Cancel, StopAware};
 use crate::workflow::RigDevices;
 use crate::workflow::frames::FrameSource;
@@ -123,11 +123,21 @@ pub fn run_batch(
     let result = cycle.run_all(&todo);
     let io = cycle.into_io();
     if let Err(e) = result {
+        record_stop(io.journal, job, &e);
         io.rig.stop_and_retract(&e.to_string())?;
         return Err(e);
     }
     io.rig.wait_needle(cancel)?;
     io.journal.finish_run(job.run)?;
+    let done = io.journal.attempts(job.run)?.len();
+    io.journal.record(
+        &AuditEvent::new(
+            &job.operator,
+            AuditKind::RunFinished,
+            format!("run {}", job.run),
+        )
+        .new_value(format!("{done} grooves with an outcome")),
+    )?;
     let info = io.journal.run(job.run)?;
     let attempts = io.journal.attempts(job.run)?;
     let metrics = run_metrics(&attempts, job.layout.columns as usize, info.n_sur);
@@ -137,4 +147,22 @@ pub fn run_batch(
         session_rig_time_s: (io.rig.clock().now() - t0).as_secs_f64(),
         group: job.layout.columns as usize,
     })
+}
+
+/// The audit row of a run that stopped early, with why. The run's own error is what the caller
+/// gets; a journal that cannot take this row either is only logged, as a second error.
+fn record_stop(journal: &mut Journal, job: &BatchJob, why: &BatchError) {
+    let how = if why.is_stop() { "Stop" } else { "error" };
+    let event = AuditEvent::new(
+        &job.operator,
+        AuditKind::RunStopped,
+        format!("run {}", job.run),
+    )
+    .new_value(format!("{how}: {why}"));
+    if let Err(e) = journal.record(&event) {
+        tracing::warn!(
+            "run {} stopped ({why}); its audit row was not written: {e}",
+            job.run
+        );
+    }
 }

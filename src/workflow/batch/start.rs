@@ -6,7 +6,7 @@
 use super::params::BatchParams;
 use super::run::BatchError;
 use crate::layout::MamLayout;
-use crate::store::{Journal, NewRun, RunId, RunInfo};
+use crate::store::{AuditEvent, AuditKind, Journal, NewRun, RunId, RunInfo};
 use crate::workflow::RigDevices;
 use std::path::Path;
 
@@ -23,6 +23,8 @@ pub struct BatchJob {
     pub stored_parameters: Vec<(String, String)>,
     /// A resumed run tries the grooves that failed before the needle went down once more.
     pub retry_failed: bool,
+    /// Who started (or resumed) it in this session, for the audit trail.
+    pub operator: String,
 }
 
 impl BatchJob {
@@ -74,25 +76,40 @@ pub fn start_run(
         origin_stage_um,
         stored_parameters: parameters,
         retry_failed: false,
+        operator: labels.operator.to_string(),
     })
 }
 
 /// Reopen interrupted run `run`: reload its layout, resolve unconfirmed intents to uncertain;
 /// the job carries the run's stored parameters (points, calibration) and retries the grooves
-/// that failed before the needle went down once. Returns the job and the run as stored.
-pub fn resume_run(journal: &mut Journal, run: RunId) -> Result<(BatchJob, RunInfo), BatchError> {
+/// that failed before the needle went down once; `operator` resuming it is in the audit trail.
+/// Returns the job and the run as stored.
+pub fn resume_run(
+    journal: &mut Journal,
+    run: RunId,
+    operator: &str,
+) -> Result<(BatchJob, RunInfo), BatchError> {
     let info = journal.run(run)?;
     if info.finished_unix_s.is_some() {
         return Err(BatchError::AlreadyFinished { run });
     }
     let layout = MamLayout::load(&info.run.layout_path)?;
-    journal.resolve_intents(run)?;
+    let uncertain = journal.resolve_intents(run)?;
+    let done = journal.attempts(run)?.len();
+    journal.record(
+        &AuditEvent::new(operator, AuditKind::RunResumed, format!("run {run}"))
+            .old(format!("started by {}", info.run.operator))
+            .new_value(format!(
+                "{done} grooves already done, {uncertain} unconfirmed now uncertain"
+            )),
+    )?;
     let job = BatchJob {
         run,
         layout,
         origin_stage_um: info.run.origin_stage_um,
         stored_parameters: info.run.parameters.clone(),
         retry_failed: true,
+        operator: operator.to_string(),
     };
     Ok((job, info))
 }
