@@ -14,6 +14,7 @@ use std::time::{Duration, Instant};
 
 pub mod batch;
 pub mod focus;
+pub mod holder;
 pub mod imd;
 pub mod pose;
 pub mod soak;
@@ -58,6 +59,19 @@ pub enum BenchCommand {
         /// Rig file (every role simulated: virtual rig time).
         #[arg(long, default_value = crate::cli::DEFAULT_RIG)]
         rig: std::path::PathBuf,
+    },
+    /// Marker-aided centering of seed 000 III-C on scans of both holder generators: the centre
+    /// found against the truth; `--record DIR` writes the scans for `replay --pipeline holder`.
+    Holder {
+        /// Scans per generator.
+        #[arg(long, default_value_t = 20)]
+        scans: usize,
+        /// Seed of the first scan.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Also write every scan here (one folder each, with `truth.json`).
+        #[arg(long)]
+        record: Option<std::path::PathBuf>,
     },
     /// The trajectory experiment of seed 000 IV-A on the simulated IMD rig: per-axis error and
     /// cross-axis jitter of the PnP baseline and of KF + BA.
@@ -128,6 +142,11 @@ pub fn run(which: BenchCommand) -> anyhow::Result<()> {
             record,
         } => pose::run(steps, seed, record.as_deref()),
         BenchCommand::Imd { trials, seed } => imd::run(trials, seed),
+        BenchCommand::Holder {
+            scans,
+            seed,
+            record,
+        } => holder::run(scans, seed, record.as_deref()),
         BenchCommand::Stop { trials, seed } => stop::run(trials, seed),
         BenchCommand::Focus { starts, seed } => {
             let model = crate::sim::imd::stereoscope::StereoscopeModel::default();

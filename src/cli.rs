@@ -216,6 +216,8 @@ pub enum Pipeline {
     Yolk,
     /// Stage pose from context cameras: PnP, bundle adjustment, Kalman filter (seed 000 III-A).
     Pose,
+    /// Holder centre from a 5 × 5 grid search's tiles and `manifest.json` (seed 000 III-C).
+    Holder,
 }
 
 /// Options of `replay`.
@@ -347,6 +349,9 @@ fn run_replay(args: &ReplayArgs) -> anyhow::Result<()> {
     if let Pipeline::Pose = args.pipeline {
         return run_replay_pose(args);
     }
+    if let Pipeline::Holder = args.pipeline {
+        return run_replay_holder(args);
+    }
     let params = match &args.config {
         Some(path) => crate::vision::zebrafish::YolkParams::load(path)?,
         None => crate::vision::zebrafish::YolkParams::default(),
@@ -392,6 +397,29 @@ fn run_replay(args: &ReplayArgs) -> anyhow::Result<()> {
         report.write_json(&path)?;
         println!("report written to {}", path.display());
     }
+    Ok(())
+}
+
+fn run_replay_holder(args: &ReplayArgs) -> anyhow::Result<()> {
+    let params = match &args.config {
+        Some(path) => {
+            let text = std::fs::read_to_string(path)
+                .map_err(|e| anyhow::anyhow!("cannot read {}: {e}", path.display()))?;
+            toml::from_str(&text)
+                .map_err(|e| anyhow::anyhow!("holder parameters {}: {e}", path.display()))?
+        }
+        None => crate::vision::holder::HolderParams::default(),
+    };
+    let bar = indicatif::ProgressBar::new(0).with_style(indicatif::ProgressStyle::with_template(
+        "{bar:40} {pos}/{len} scans, {eta} left",
+    )?);
+    let records =
+        crate::replay::holder::replay_holder(&args.input, &args.out, &params, |done, total| {
+            bar.set_length(total as u64);
+            bar.set_position(done as u64);
+        })?;
+    bar.finish_and_clear();
+    println!("{}", crate::replay::holder::summarize(&records));
     Ok(())
 }
 

@@ -1,6 +1,6 @@
 //! The audit trail from outside (issue 13 item 4), each step a fresh process of the real binary
 //! in a fresh HOME: a user added at the shell, a wrong then a right password, the rig set up
-//! (calibration, B found in the image), a batch of a small plate; then `microinject audit
+//! (calibration, B found in the image), a batch of a 2 × 3 plate; then `microinject audit
 //! --export` writes every one of them with who, what, old and new value, and the CSV quotes
 //! commas, quotes and line breaks. Five wrong passwords are recorded as the lock-out they
 //! cause. A journal from before the audit table gains it on open and keeps its rows.
@@ -12,6 +12,22 @@ use std::process::{Command, Output, Stdio};
 
 const USER: &str = "ada";
 const PASSWORD: &str = "yolk-sac-2dpf";
+
+/// A plate of 2 × 3 embryo pits (the shipped 4 × 6 plate's pitch and pits), so a batch takes
+/// seconds.
+const SMALL_PLATE: &str = r#"
+name = "Plate 2 x 3"
+rows = 2
+columns = 3
+pitch_x_um = 4500.0
+pitch_y_um = 4500.0
+
+[[zones]]
+kind = "embryo"
+rows = [1, 2]
+columns = [1, 3]
+groove = { width_um = 1500.0, length_um = 1500.0 }
+"#;
 
 fn shipped(name: &str) -> String {
     let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(name);
@@ -94,10 +110,10 @@ fn a_lab_day_from_the_shell_is_in_the_trail_and_its_csv() {
     let home = tempfile::tempdir().expect("temp HOME");
     let home = home.path();
     add_user(home);
-    let (layout, rig) = (
-        shipped("layouts/plate-4x6.toml"),
-        shipped("layouts/rig-sim.toml"),
-    );
+    let plate = home.join("plate-2x3.toml");
+    std::fs::write(&plate, SMALL_PLATE).expect("layout written");
+    let layout = plate.to_str().expect("UTF-8 temp path").to_owned();
+    let rig = shipped("layouts/rig-sim.toml");
     let set_up = [
         "calibrate",
         "--layout",
@@ -144,12 +160,12 @@ fn a_lab_day_from_the_shell_is_in_the_trail_and_its_csv() {
     );
     assert!(calibration.ends_with("]]\""), "new matrix: {calibration}");
     let run_started = &lines[6];
-    assert!(run_started.contains(",run 1: Plate 4 x 6"), "{run_started}");
+    assert!(run_started.contains(",run 1: Plate 2 x 3"), "{run_started}");
     assert!(
         run_started.contains("\"\"threshold\"\":\"\"kapur\"\""),
         "quotes in the run's parameters are doubled: {run_started}"
     );
-    assert!(lines[7].ends_with(",run 1,,24 grooves with an outcome"));
+    assert!(lines[7].ends_with(",run 1,,6 grooves with an outcome"));
 }
 
 #[test]

@@ -103,5 +103,14 @@ fn five_wrong_passwords_lock_calibrate_out_across_processes() {
             .exists(),
         "the count lives beside the users file"
     );
-    assert!(!Path::new(journal).exists(), "nothing ran, no journal");
+    let trail = microinject::store::Journal::open(Path::new(journal))
+        .and_then(|j| j.audit_trail())
+        .expect("the refusals are in the journal's audit trail");
+    let kinds: Vec<&str> = trail.iter().map(|r| r.kind.as_str()).collect();
+    let refusals = ["login refused"; 4].into_iter().chain(["locked out"; 2]);
+    assert_eq!(
+        kinds,
+        refusals.collect::<Vec<_>>(),
+        "nothing ran but the logins"
+    );
 }

@@ -2,6 +2,7 @@
 //! lab can check its own images and other tools can read the results; with hand labels, a
 //! report of how the yolk detector did.
 
+pub mod holder;
 pub mod labels;
 pub mod pose;
 pub mod report;

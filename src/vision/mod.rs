@@ -4,12 +4,14 @@
 //! - [`zebrafish`]: embryo centre and larval yolk centre, seed 001 eq. 1–11 and Fig. 1–2.
 //! - [`pose`]: stage pose from ArUco markers, seed 000 III-A eq. 1–3.
 //! - [`focus`]: autofocus score (seed 000 III-B eq. 4) and searches along the optical axis.
+//! - [`holder`]: marker-aided centering, seed 000 III-C eq. 5–10 and Algorithm 1.
 //! - [`holder_edge`]: the sample holder's rim in the stereoscope image, seed 000 III-C.
 //! - [`needle_tip`]: the injection needle's tip and its first touch of the agarose.
 //! - [`error`]: [`VisionError`], the one error type of the vision pipelines.
 
 pub mod error;
 pub mod focus;
+pub mod holder;
 pub mod holder_edge;
 pub mod needle_tip;
 pub mod pose;

@@ -2,6 +2,7 @@
 //! cameras (III-A), autofocus on the stereoscope (III-B), then centering and injection.
 pub mod autofocus;
 pub mod fine_alignment;
+pub mod grid_search;
 pub mod recording;
 pub mod stage_alignment;
 pub mod trajectory;
