@@ -238,6 +238,12 @@ fn bbd103_garbled_update_mid_move_fails_the_move_and_the_next_move_works() {
     names(&e, "BBD103", "absolute move");
     let during = st.position_um().unwrap();
     assert_ne!(during, target, "the failed move was not waited out");
+    std::thread::sleep(Duration::from_millis(300));
+    assert_eq!(
+        st.position_um().unwrap(),
+        during,
+        "the driver halted the stage when the move failed"
+    );
     let next = [30_000.0, 20_000.0];
     st.move_to_um(next, &Cancel::never()).unwrap();
     assert_eq!(st.position_um().unwrap(), next);

@@ -459,6 +459,33 @@ proptest! {
     }
 }
 
+/// Values that parse but would hang a frame or poison the pose: named errors, not accepted.
+#[test]
+fn unbounded_and_non_finite_values_are_refused_by_name() {
+    let dir = tempfile::tempdir().unwrap();
+    for (line, field) in [
+        ("dilation_iterations = 2147483647", "dilation_iterations"),
+        ("flatten_window_um = inf", "flatten_window_um"),
+        ("um_per_px = nan", "um_per_px"),
+        ("rim_candidates = 18446744073709551615", "rim_candidates"),
+    ] {
+        let path = file_with(&dir, "yolk.toml", line.as_bytes());
+        let e = YolkParams::load(&path).expect_err(line).to_string();
+        assert!(e.contains(field) && e.contains("yolk.toml"), "{line}: {e}");
+    }
+    for (from, to) in [("cx = ", "cx = nan # "), ("k1 = ", "k1 = inf # ")] {
+        let text = pose_rig_text().replacen(from, to, 1);
+        assert_ne!(text, pose_rig_text(), "{from} is in the rig file");
+        let path = file_with(&dir, "rig.toml", text.as_bytes());
+        let e = PoseRig::load(&path).expect_err(to).to_string();
+        assert!(e.contains("finite") && e.contains("rig.toml"), "{to}: {e}");
+    }
+    let text = pose_rig_text().replacen("yaw_deg = ", "yaw_deg = -inf # ", 1);
+    let path = file_with(&dir, "rig.toml", text.as_bytes());
+    let e = PoseRig::load(&path).expect_err("yaw").to_string();
+    assert!(e.contains("finite"), "{e}");
+}
+
 // ---------------------------------------------------------------- replay inputs
 
 /// Run the binary with `args`, killing it (and failing) past `limit`.

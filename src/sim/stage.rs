@@ -384,7 +384,10 @@ mod tests {
         let total = mix.cell_mass + mix.epiboly + mix.curled + mix.dead;
         assert!((mix.dead / total - 0.25).abs() < 1e-12, "{mix:?}");
         assert!((mix.cell_mass / mix.curled - 1.0).abs() < 1e-12, "{mix:?}");
-        assert_eq!(EmbryoMix::default().with_dead_share(0.0), EmbryoMix::default());
+        assert_eq!(
+            EmbryoMix::default().with_dead_share(0.0),
+            EmbryoMix::default()
+        );
         assert_eq!(
             EmbryoMix::default().with_dead_share(1.0),
             EmbryoMix::only(Look::Dead)

@@ -206,6 +206,19 @@ impl PoseRig {
                     c.name
                 ));
             }
+            let numbers = [c.fps, c.fx, c.fy, c.cx, c.cy, c.k1, c.k2, c.p1, c.p2, c.k3];
+            if !numbers.iter().all(|v| v.is_finite()) || c.fps > 10_000.0 {
+                return Err(format!(
+                    "camera {:?}: intrinsics must be finite numbers and fps at most 10000",
+                    c.name
+                ));
+            }
+            if c.width > 100_000 || c.height > 100_000 {
+                return Err(format!(
+                    "camera {:?}: width and height must be at most 100000 px",
+                    c.name
+                ));
+            }
         }
         let mut names: Vec<&str> = self.cameras.iter().map(|c| c.name.as_str()).collect();
         names.sort_unstable();
@@ -220,6 +233,16 @@ impl PoseRig {
         }
         let mut ids: Vec<i32> = self.static_markers.iter().map(|m| m.id).collect();
         ids.extend(self.stage_markers.iter().map(|m| m.id));
+        let statics = self.static_markers.iter();
+        let placements = statics
+            .flat_map(|m| [m.side_mm, m.centre_mm[0], m.centre_mm[1], m.yaw_deg])
+            .chain(self.stage_markers.iter().flat_map(|m| {
+                let [x, y, z] = m.offset_mm;
+                [m.side_mm, x, y, z, m.yaw_deg]
+            }));
+        if !placements.into_iter().all(f64::is_finite) {
+            return Err("every marker's side_mm, centre, offset and yaw must be finite".into());
+        }
         let sides = self.static_markers.iter().map(|m| m.side_mm);
         if sides
             .chain(self.stage_markers.iter().map(|m| m.side_mm))

@@ -154,22 +154,24 @@ fn run_at_scale(frame: &Mat, p: &YolkParams, render: bool) -> Result<YolkDetecti
         _ => BackgroundRule::BrightEnvelope,
     };
     let dark = polarity == Polarity::DarkSpecimen;
-    let median_bg = match (p.flatten, estimated) {
-        (false, _) => None,
-        (true, Some(bg)) => Some(bg),
-        (true, None) => Some(background(BackgroundRule::Median)?),
+    let median_contrast = |estimated: Option<Mat>| {
+        let median_bg = match (p.flatten, estimated) {
+            (false, _) => None,
+            (true, Some(bg)) => Some(bg),
+            (true, None) => Some(background(BackgroundRule::Median)?),
+        };
+        contrast_image(&gray, median_bg.as_ref(), dark)
     };
-    let median_contrast = contrast_image(&gray, median_bg.as_ref(), dark)?;
-    let envelope_contrast = if p.flatten && p.flatten_envelope {
-        Some(contrast_image(&gray, Some(&background(envelope)?), dark)?)
+    // The envelope-flattened image is thresholded; the rim follows the median-flattened one,
+    // made only when the rim step runs.
+    let (contrast, rim_contrast) = if p.flatten && p.flatten_envelope {
+        let thresholded = contrast_image(&gray, Some(&background(envelope)?), dark)?;
+        let rim = p.rim_fit.then(|| median_contrast(estimated)).transpose()?;
+        (thresholded, rim)
     } else {
-        None
+        (median_contrast(estimated)?, None)
     };
-    let flattened = median_bg.is_some();
-    let (contrast, rim_contrast) = match envelope_contrast {
-        Some(envelope) => (envelope, Some(median_contrast)),
-        None => (median_contrast, None),
-    };
+    let flattened = p.flatten;
     let hist = contrast.histogram;
     let mut k = choose_threshold(&hist, p.threshold);
     if flattened && !matches!(p.threshold, ThresholdMode::Fixed(_)) {

@@ -184,58 +184,128 @@ impl YolkParams {
         }
     }
 
-    /// Checks ranges; the error names the field.
+    /// Checks ranges; the error names the field. Upper bounds keep one frame's work bounded (a
+    /// hostile parameter file cannot ask for a billion dilations: issue 13).
     pub fn validate(&self) -> Result<(), String> {
         let [d_min, d_max] = self.yolk_diameter_um;
+        let within = |v: f64, lo: f64, hi: f64| v.is_finite() && (lo..=hi).contains(&v);
         let checks = [
             (
-                self.um_per_px > 0.0 && self.um_per_px.is_finite(),
-                "um_per_px must be > 0",
+                within(self.um_per_px, 1e-3, 1000.0),
+                "um_per_px must lie in 0.001..=1000",
             ),
             (
-                d_min > 0.0 && d_min <= d_max,
-                "yolk_diameter_um must be [min, max] with 0 < min ≤ max",
+                within(d_min, 1.0, 20_000.0) && within(d_max, d_min, 20_000.0),
+                "yolk_diameter_um must be [min, max] with 1 ≤ min ≤ max ≤ 20000",
             ),
             (
-                self.dilation_kernel_px >= 1,
-                "dilation_kernel_px must be ≥ 1",
+                (1..=255).contains(&self.filter_kernel_px),
+                "filter_kernel_px must lie in 1..=255",
             ),
             (
-                self.dilation_iterations >= 0,
-                "dilation_iterations must be ≥ 0",
-            ),
-            (self.hough_dp >= 1.0, "hough_dp must be ≥ 1"),
-            (
-                self.hough_param1 > 0.0 && self.hough_param2 > 0.0,
-                "hough_param1/2 must be > 0",
+                (1..=255).contains(&self.dilation_kernel_px),
+                "dilation_kernel_px must lie in 1..=255",
             ),
             (
-                self.max_region_fraction > 0.0,
-                "max_region_fraction must be > 0",
+                (0..=100).contains(&self.dilation_iterations),
+                "dilation_iterations must lie in 0..=100",
             ),
             (
-                (0.0..=1.0).contains(&self.chroma_weight),
-                "chroma_weight must be in 0..=1",
+                within(self.min_region_area_um2, 0.0, 1e9),
+                "min_region_area_um2 must lie in 0..=1e9",
             ),
             (
-                self.circle_search_um_per_px.is_finite() && self.wall_opening_um_per_px.is_finite(),
-                "circle_search_um_per_px and wall_opening_um_per_px must be finite",
+                within(self.max_region_fraction, 1e-6, 1.0),
+                "max_region_fraction must lie in (0, 1]",
             ),
             (
-                self.flatten_window_um > 0.0,
-                "flatten_window_um must be > 0",
+                (1..=64).contains(&self.regions_examined),
+                "regions_examined must lie in 1..=64",
             ),
             (
-                self.work_um_per_px.is_finite() && self.work_um_per_px > 0.0,
-                "work_um_per_px must be > 0",
+                within(self.hough_dp, 1.0, 16.0),
+                "hough_dp must lie in 1..=16",
+            ),
+            (
+                self.hough_min_dist_px.is_none_or(|d| within(d, 1.0, 1e5)),
+                "hough_min_dist_px must lie in 1..=100000",
+            ),
+            (
+                within(self.hough_param1, 1e-3, 1e4) && within(self.hough_param2, 1e-3, 1e4),
+                "hough_param1/2 must lie in 0.001..=10000",
+            ),
+            (
+                within(self.circle_search_um_per_px, 0.0, 1000.0)
+                    && within(self.wall_opening_um_per_px, 0.0, 1000.0),
+                "circle_search_um_per_px and wall_opening_um_per_px must lie in 0..=1000",
+            ),
+            (
+                within(self.work_um_per_px, 1e-3, 1000.0),
+                "work_um_per_px must lie in 0.001..=1000",
+            ),
+            (
+                within(self.flatten_window_um, 1.0, 100_000.0)
+                    && within(self.flatten_sigma_um, 0.0, 100_000.0),
+                "flatten_window_um must lie in 1..=100000 and flatten_sigma_um in 0..=100000",
+            ),
+            (
+                within(self.noise_floor_sigmas, 0.0, 100.0)
+                    && within(self.threshold_ceiling_sigmas, 0.0, 100.0),
+                "noise_floor_sigmas and threshold_ceiling_sigmas must lie in 0..=100",
+            ),
+            (
+                within(self.wall_length_um, 0.0, 1e6)
+                    && within(self.wall_border_fraction, 0.0, 1.0),
+                "wall_length_um must lie in 0..=1e6 and wall_border_fraction in 0..=1",
+            ),
+            (
+                within(self.chroma_weight, 0.0, 1.0),
+                "chroma_weight must lie in 0..=1",
+            ),
+            (
+                within(self.min_yolk_contrast, -255.0, 255.0),
+                "min_yolk_contrast must lie in -255..=255",
+            ),
+            (
+                (1..=64).contains(&self.tint_sample_step),
+                "tint_sample_step must lie in 1..=64",
+            ),
+            (
+                within(self.rim_smooth_um, 0.0, 1000.0) && within(self.rim_hough_votes, 1e-3, 1e4),
+                "rim_smooth_um must lie in 0..=1000 and rim_hough_votes in 0.001..=10000",
+            ),
+            (
+                self.rim_candidates <= 1000,
+                "rim_candidates must be at most 1000",
+            ),
+            (
+                self.expected_center_px
+                    .is_none_or(|c| c.iter().all(|v| within(*v, -1e6, 1e6))),
+                "expected_center_px must be finite",
+            ),
+            (
+                within(self.expected_window_um, 0.0, 1e6),
+                "expected_window_um must lie in 0..=1e6",
+            ),
+            (
+                [
+                    self.rival_fraction,
+                    self.min_foreground_fraction,
+                    self.min_rim_coverage,
+                    self.max_black_fraction,
+                ]
+                .iter()
+                .all(|v| within(*v, 0.0, 1.0)),
+                "rival_fraction, min_foreground_fraction, min_rim_coverage and \
+                 max_black_fraction must lie in 0..=1",
             ),
         ];
         if let Some((_, message)) = checks.iter().find(|(ok, _)| !ok) {
             return Err((*message).to_string());
         }
         match self.hough_radius_px {
-            Some([lo, hi]) if lo < 1 || hi < lo => {
-                Err("hough_radius_px must be [min, max], 1 ≤ min ≤ max".into())
+            Some([lo, hi]) if lo < 1 || hi < lo || hi > 100_000 => {
+                Err("hough_radius_px must be [min, max], 1 ≤ min ≤ max ≤ 100000".into())
             }
             _ => Ok(()),
         }
@@ -278,5 +348,59 @@ mod tests {
         assert_eq!(params.yolk_radius_px(), [30.0, 90.0]);
         assert_eq!(params.hough_radius_range_px(), [30, 90]);
         assert!((params.min_region_area_px() - 800.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn defaults_pass_and_each_out_of_range_field_is_named() {
+        assert_eq!(YolkParams::default().validate(), Ok(()));
+        assert_eq!(YolkParams::paper().validate(), Ok(()));
+        let bad: [(&str, YolkParams); 6] = [
+            (
+                "dilation_iterations",
+                YolkParams {
+                    dilation_iterations: i32::MAX,
+                    ..YolkParams::default()
+                },
+            ),
+            (
+                "um_per_px",
+                YolkParams {
+                    um_per_px: f64::NAN,
+                    ..YolkParams::default()
+                },
+            ),
+            (
+                "flatten_window_um",
+                YolkParams {
+                    flatten_window_um: f64::INFINITY,
+                    ..YolkParams::default()
+                },
+            ),
+            (
+                "rim_candidates",
+                YolkParams {
+                    rim_candidates: usize::MAX,
+                    ..YolkParams::default()
+                },
+            ),
+            (
+                "min_rim_coverage",
+                YolkParams {
+                    min_rim_coverage: 1.5,
+                    ..YolkParams::default()
+                },
+            ),
+            (
+                "hough_radius_px",
+                YolkParams {
+                    hough_radius_px: Some([1, i32::MAX]),
+                    ..YolkParams::default()
+                },
+            ),
+        ];
+        for (field, params) in bad {
+            let message = params.validate().expect_err(field);
+            assert!(message.contains(field), "{field}: {message}");
+        }
     }
 }

@@ -117,8 +117,10 @@ impl<T: Transport> Bbd103<T> {
     }
 
     /// Read until both bays ended, the deadline (a timeout naming the motion) or Stop: MOVE_STOP
-    /// immediate on both bays, wait for MOVE_STOPPED, then [`DeviceError::Cancelled`]. Status
-    /// updates go off at the end. At once when nothing is pending.
+    /// immediate on both bays, wait for MOVE_STOPPED, then [`DeviceError::Cancelled`]. Any other
+    /// failure but a pulled cable (a garbled update, the deadline) also halts both bays before
+    /// its error returns, so no move runs on unwatched. Status updates go off at the end. At
+    /// once when nothing is pending.
     pub(super) fn wait_motion(&mut self, cancel: &Cancel) -> Result<(), DeviceError> {
         let Some(mut p) = self.pending.take() else {
             return Ok(());
@@ -133,7 +135,13 @@ impl<T: Transport> Bbd103<T> {
             Err(DeviceError::Cancelled { .. }) => self
                 .send_stops(StopMode::Immediate)
                 .and(Err(DeviceError::cancelled(&self.name, p.operation))),
-            Err(e) => Err(e),
+            Err(e @ DeviceError::Disconnected { .. }) => Err(e),
+            Err(e) => {
+                if let Err(halt) = self.send_stops(StopMode::Immediate) {
+                    tracing::warn!(device = %self.name, "halting after a failed move: {halt}");
+                }
+                Err(e)
+            }
             Ok(()) => self.check_ends(&p),
         };
         self.end_updates(outcome)
