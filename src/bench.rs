@@ -19,6 +19,7 @@ pub mod imd;
 pub mod pose;
 pub mod soak;
 pub mod stop;
+pub mod tip;
 
 /// Which benchmark to run.
 #[derive(clap::Subcommand, Debug, Clone)]
@@ -116,6 +117,20 @@ pub enum BenchCommand {
         #[arg(long, default_value_t = 1)]
         seed: u64,
     },
+    /// Tip localisation on the simulated stereoscope (seed 000 III-D): the classical locator's
+    /// error against the true tip, per band of the tip's defocus; `--write DIR` also writes
+    /// the frames (and `truth.jsonl`) for `replay --pipeline tip`.
+    Tip {
+        /// Frames (1280 × 1024).
+        #[arg(long, default_value_t = 200)]
+        frames: usize,
+        /// Seed of the frames.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Folder to write the frames and their true tips to.
+        #[arg(long)]
+        write: Option<std::path::PathBuf>,
+    },
 }
 
 /// Run a benchmark and print its figures.
@@ -148,6 +163,11 @@ pub fn run(which: BenchCommand) -> anyhow::Result<()> {
             record,
         } => holder::run(scans, seed, record.as_deref()),
         BenchCommand::Stop { trials, seed } => stop::run(trials, seed),
+        BenchCommand::Tip {
+            frames,
+            seed,
+            write,
+        } => tip::run(frames, seed, write.as_deref()),
         BenchCommand::Focus { starts, seed } => {
             let model = crate::sim::imd::stereoscope::StereoscopeModel::default();
             let study = focus::focus_study(starts, seed, &model)?;

@@ -218,6 +218,8 @@ pub enum Pipeline {
     Pose,
     /// Holder centre from a 5 × 5 grid search's tiles and `manifest.json` (seed 000 III-C).
     Holder,
+    /// Glass pipette tip in stereoscope frames (seed 000 III-D), one frame at a time.
+    Tip,
 }
 
 /// Options of `replay`.
@@ -352,6 +354,9 @@ fn run_replay(args: &ReplayArgs) -> anyhow::Result<()> {
     if let Pipeline::Holder = args.pipeline {
         return run_replay_holder(args);
     }
+    if let Pipeline::Tip = args.pipeline {
+        return run_replay_tip(args);
+    }
     let params = match &args.config {
         Some(path) => crate::vision::zebrafish::YolkParams::load(path)?,
         None => crate::vision::zebrafish::YolkParams::default(),
@@ -397,6 +402,30 @@ fn run_replay(args: &ReplayArgs) -> anyhow::Result<()> {
         report.write_json(&path)?;
         println!("report written to {}", path.display());
     }
+    Ok(())
+}
+
+fn run_replay_tip(args: &ReplayArgs) -> anyhow::Result<()> {
+    let params = match &args.config {
+        Some(path) => {
+            let text = std::fs::read_to_string(path)
+                .map_err(|e| anyhow::anyhow!("cannot read {}: {e}", path.display()))?;
+            toml::from_str(&text)
+                .map_err(|e| anyhow::anyhow!("tip parameters {}: {e}", path.display()))?
+        }
+        None => crate::vision::pipette_tip::GlassTipParams::default(),
+    };
+    let mut locator = crate::vision::pipette_tip::GlassTipLocator { params };
+    let bar = indicatif::ProgressBar::new(0).with_style(indicatif::ProgressStyle::with_template(
+        "{bar:40} {pos}/{len} images, {eta} left",
+    )?);
+    let records =
+        crate::replay::tip::replay_tip(&args.input, &args.out, &mut locator, |done, total| {
+            bar.set_length(total as u64);
+            bar.set_position(done as u64);
+        })?;
+    bar.finish_and_clear();
+    println!("{}", crate::replay::tip::summarize(&records));
     Ok(())
 }
 

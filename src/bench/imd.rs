@@ -52,6 +52,7 @@ fn trial(seed: u64, method: FocusMethod) -> anyhow::Result<Trial> {
         stage,
         context,
         stereoscope,
+        ..
     } = &mut rig;
     align_and_centre(
         stage,

@@ -6,6 +6,7 @@ pub mod holder;
 pub mod labels;
 pub mod pose;
 pub mod report;
+pub mod tip;
 pub mod yolk;
 
 pub use yolk::{ReplayError, YolkRecord, replay_yolk};

@@ -7,6 +7,9 @@
 pub mod camera_model;
 pub mod dataset;
 pub mod devices;
+/// A second, independent generator of the holder's grid-search scans (seed 000 III-C) for the
+/// centering tests, kept apart from the stereoscope renderer for the same reason as `synth` below.
+pub mod holder_synth;
 pub mod imd;
 pub mod impurity;
 pub mod plugin;

@@ -7,13 +7,17 @@
 //! - [`holder`]: marker-aided centering, seed 000 III-C eq. 5–10 and Algorithm 1.
 //! - [`holder_edge`]: the sample holder's rim in the stereoscope image, seed 000 III-C.
 //! - [`needle_tip`]: the injection needle's tip and its first touch of the agarose.
+//! - [`contact`]: the pipette touching the gel, by frame difference (seed 000 III-D).
+//! - [`pipette_tip`]: the glass pipette's tip in the stereoscope image, seed 000 III-D.
 //! - [`error`]: [`VisionError`], the one error type of the vision pipelines.
 
+pub mod contact;
 pub mod error;
 pub mod focus;
 pub mod holder;
 pub mod holder_edge;
 pub mod needle_tip;
+pub mod pipette_tip;
 pub mod pose;
 pub mod zebrafish;
 

@@ -62,6 +62,9 @@ impl ContextCameras for SimContextCameras {
         }
         let origin = self.world.stage_origin_mm_at(at);
         let speed = self.world.stage_speed_mm_s_at(at);
+        let tip = self.world.pipette_tip_mm_at(at);
+        self.renderer
+            .set_injector(Some((self.world.pipette().clone(), tip)));
         self.frames += 1;
         let seed = self.noise_seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ self.frames;
         let image = self

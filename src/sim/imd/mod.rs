@@ -4,6 +4,7 @@
 pub mod context_cameras;
 pub mod context_view;
 pub mod experiment;
+pub mod pipette;
 pub mod rig;
 pub mod scene;
 pub mod stage;

@@ -4,8 +4,10 @@
 
 use super::ImdScene;
 use super::context_cameras::SimContextCameras;
+use super::pipette::stereo::PipetteInView;
+use super::pipette::{SimNanoInjector, SimPipetteManipulator};
 use super::stage::SimImdStage;
-use super::stereoscope::{SampleHolder, StereoscopeModel, render_stereoscope};
+use super::stereoscope::{SampleHolder, StereoExtras, StereoscopeModel, render_stereoscope_with};
 use super::world::{ImdStageConfig, ImdWorld};
 use crate::devices::clock::{Clock, RealClock, VirtualClock};
 use crate::devices::{Camera, DeviceError, Frame};
@@ -24,12 +26,29 @@ pub struct SimStereoscopeCamera {
     holder: SampleHolder,
     frames: u64,
     noise_seed: u64,
+    lamp_flicker: f64,
 }
 
 impl SimStereoscopeCamera {
     /// The optics of this camera.
     pub fn model(&self) -> &StereoscopeModel {
         &self.model
+    }
+
+    /// Render with `model` from the next frame on (a smaller frame for fast tests).
+    pub fn set_model(&mut self, model: StereoscopeModel) {
+        self.model = model;
+    }
+
+    /// The sample holder it renders.
+    pub fn holder(&self) -> &SampleHolder {
+        &self.holder
+    }
+
+    /// Let the lamp's brightness vary from frame to frame by up to ± `fraction` (uniformly;
+    /// 0, the default: a steady lamp).
+    pub fn set_lamp_flicker(&mut self, fraction: f64) {
+        self.lamp_flicker = fraction;
     }
 }
 
@@ -52,12 +71,22 @@ impl Camera for SimStereoscopeCamera {
         self.frames += 1;
         let seed = self.noise_seed.wrapping_mul(0x2545_F491_4F6C_DD1D) ^ self.frames;
         let focal = self.world.scene().focal_plane_z_mm;
-        let image = render_stereoscope(&self.model, &self.holder, centre.into(), focal, seed)
-            .map_err(|e| DeviceError::Failed {
-                device: STEREOSCOPE.into(),
-                operation: "grab",
-                reason: e.to_string(),
-            })?;
+        let unit = (seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) >> 11) as f64 / (1u64 << 53) as f64;
+        let extras = StereoExtras {
+            pipette: Some(PipetteInView {
+                mount: self.world.pipette(),
+                tip_mm: self.world.pipette_tip_mm_at(now),
+            }),
+            lamp_gain: 1.0 + self.lamp_flicker * (2.0 * unit - 1.0),
+        };
+        let holder = &self.holder;
+        let image =
+            render_stereoscope_with(&self.model, holder, centre.into(), focal, &extras, seed)
+                .map_err(|e| DeviceError::Failed {
+                    device: STEREOSCOPE.into(),
+                    operation: "grab",
+                    reason: e.to_string(),
+                })?;
         Ok(Frame {
             image,
             timestamp_ms: now.as_secs_f64() * 1e3,
@@ -75,6 +104,10 @@ pub struct SimImdRig {
     pub context: SimContextCameras,
     /// The stereoscope camera.
     pub stereoscope: SimStereoscopeCamera,
+    /// The micromanipulator carrying the nano injector and its pipette.
+    pub injector_manipulator: SimPipetteManipulator,
+    /// The nano injector, loaded with a device.
+    pub injector: SimNanoInjector,
 }
 
 impl SimImdRig {
@@ -86,15 +119,24 @@ impl SimImdRig {
         noise_seed: u64,
     ) -> Result<Self, DeviceError> {
         let world = ImdWorld::new(clock, scene, stage_config);
+        Self::on_world(world, noise_seed)
+    }
+
+    /// The devices of `world` (its pipette mounted as it says).
+    pub fn on_world(world: Arc<ImdWorld>, noise_seed: u64) -> Result<Self, DeviceError> {
+        let holder = SampleHolder::default();
         Ok(Self {
             stage: SimImdStage::new(world.clone()),
             context: SimContextCameras::new(world.clone(), noise_seed)?,
+            injector_manipulator: SimPipetteManipulator::new(world.clone()),
+            injector: SimNanoInjector::new(world.clone(), holder.clone()),
             stereoscope: SimStereoscopeCamera {
                 world: world.clone(),
                 model: StereoscopeModel::default(),
-                holder: SampleHolder::default(),
+                holder,
                 frames: 0,
                 noise_seed,
+                lamp_flicker: 0.0,
             },
             world,
         })

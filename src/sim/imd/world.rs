@@ -2,6 +2,7 @@
 //! therefore where the holder and the stage markers are in the table frame (the ground truth
 //! every IMD test compares against).
 
+use super::pipette::{Delivery, PipetteMount};
 use super::scene::ImdScene;
 use crate::devices::AxisLimits;
 use crate::devices::clock::Clock;
@@ -42,24 +43,77 @@ impl Default for ImdStageConfig {
     }
 }
 
-/// The IMD rig's shared state: the scene, the clock and the stage's current move.
+/// The IMD rig's shared state: the scene, the clock, the stage's current move, the pipette on
+/// the nano injector's manipulator and its current move, and the devices delivered so far.
 pub struct ImdWorld {
     clock: Arc<dyn Clock>,
     scene: ImdScene,
     stage_config: ImdStageConfig,
     stage: Mutex<Segment<3>>,
+    pipette: PipetteMount,
+    pipette_axes: Mutex<Segment<3>>,
+    deliveries: Mutex<Vec<Delivery>>,
 }
 
 impl ImdWorld {
-    /// A world with the stage at rest at stage coordinates 0.
+    /// A world with the stage at rest at stage coordinates 0 and the default pipette.
     pub fn new(clock: Arc<dyn Clock>, scene: ImdScene, stage_config: ImdStageConfig) -> Arc<Self> {
+        Self::with_pipette(clock, scene, stage_config, PipetteMount::default())
+    }
+
+    /// A world with the stage and the pipette's manipulator at rest at their coordinates 0.
+    pub fn with_pipette(
+        clock: Arc<dyn Clock>,
+        scene: ImdScene,
+        stage_config: ImdStageConfig,
+        pipette: PipetteMount,
+    ) -> Arc<Self> {
         let now = clock.now();
         Arc::new(Self {
             clock,
             scene,
             stage_config,
             stage: Mutex::new(Segment::at_rest(now, [0.0; 3])),
+            pipette,
+            pipette_axes: Mutex::new(Segment::at_rest(now, [0.0; 3])),
+            deliveries: Mutex::new(Vec::new()),
         })
+    }
+
+    /// The pipette as mounted (truth).
+    pub fn pipette(&self) -> &PipetteMount {
+        &self.pipette
+    }
+
+    /// The pipette manipulator's current move.
+    pub fn pipette_segment(&self) -> Segment<3> {
+        *self.pipette_axes.lock().unwrap_or_else(|p| p.into_inner())
+    }
+
+    /// Replace the pipette manipulator's move.
+    pub fn set_pipette_segment(&self, segment: Segment<3>) {
+        *self.pipette_axes.lock().unwrap_or_else(|p| p.into_inner()) = segment;
+    }
+
+    /// The pipette's tip in the table frame, mm, at rig time `t` (truth).
+    pub fn pipette_tip_mm_at(&self, t: Duration) -> Vector3<f64> {
+        self.pipette.tip_mm(self.pipette_segment().position_at(t))
+    }
+
+    /// Record a device the nano injector delivered.
+    pub fn log_delivery(&self, delivery: Delivery) {
+        self.deliveries
+            .lock()
+            .unwrap_or_else(|p| p.into_inner())
+            .push(delivery);
+    }
+
+    /// The devices delivered so far (truth, for judging a run).
+    pub fn deliveries(&self) -> Vec<Delivery> {
+        self.deliveries
+            .lock()
+            .unwrap_or_else(|p| p.into_inner())
+            .clone()
     }
 
     /// The rig clock.

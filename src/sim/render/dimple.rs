@@ -2,21 +2,49 @@
 //! image at the tip; seed 001's injection point B is the tip touching the agarose): once the tip
 //! is below the surface, the gel around it is pressed into a shallow dimple that refracts light,
 //! a soft Gaussian shadow (bright field) or glow (dark background) centred on the tip, deeper
-//! and wider the further the tip has gone in.
+//! and wider the further the tip has gone in. The zebrafish rig's needle and the IMD rig's
+//! pipette (`crate::sim::imd::pipette::gel`) share the shading, each with its own law.
 
 use super::Ctx;
 use crate::sim::CameraModel;
 use opencv::core::{self, Mat, Rect, Scalar};
 use opencv::prelude::*;
 
-/// Gray levels the dimple shifts its centre by at `depth_um` below the surface.
-fn amplitude(depth_um: f64) -> f64 {
-    (9.0 * depth_um).min(45.0)
+/// How a gel gives way under a tip: the dimple's depth in gray levels and its Gaussian width,
+/// both growing with the tip's depth below the surface.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct DimpleLaw {
+    /// Gray levels of shift at the dimple's centre per µm of depth.
+    pub gray_per_um: f64,
+    /// Largest shift, gray levels.
+    pub max_gray: f64,
+    /// Gaussian σ at the surface, µm.
+    pub sigma0_um: f64,
+    /// Growth of σ per µm of depth.
+    pub sigma_per_um: f64,
+    /// Depth beyond which σ grows no more, µm.
+    pub max_depth_um: f64,
 }
 
-/// Gaussian σ of the dimple in µm at `depth_um` below the surface.
-fn sigma_um(depth_um: f64) -> f64 {
-    12.0 + 0.5 * depth_um.min(300.0)
+/// The MAM's agarose under a zebrafish injection needle.
+const NEEDLE_IN_AGAROSE: DimpleLaw = DimpleLaw {
+    gray_per_um: 9.0,
+    max_gray: 45.0,
+    sigma0_um: 12.0,
+    sigma_per_um: 0.5,
+    max_depth_um: 300.0,
+};
+
+impl DimpleLaw {
+    /// Gray levels the dimple shifts its centre by at `depth_um` below the surface.
+    pub(crate) fn amplitude(&self, depth_um: f64) -> f64 {
+        (self.gray_per_um * depth_um).min(self.max_gray)
+    }
+
+    /// Gaussian σ of the dimple in µm at `depth_um` below the surface.
+    pub(crate) fn sigma_um(&self, depth_um: f64) -> f64 {
+        self.sigma0_um + self.sigma_per_um * depth_um.min(self.max_depth_um)
+    }
 }
 
 /// Draw the dimple of a tip at `tip_rel_axis_um` (z < 0: below the agarose surface) on `img`.
@@ -35,25 +63,38 @@ pub(super) fn draw(
         f64::from(ctx.width) / 2.0 + tip_rel_axis_um[0] / ump,
         f64::from(ctx.height) / 2.0 + tip_rel_axis_um[1] / ump,
     ];
-    let sigma = sigma_um(depth) / ump;
-    let reach = (3.0 * sigma).ceil() as i32 + 1;
+    let law = NEEDLE_IN_AGAROSE;
+    let sigma = law.sigma_um(depth) / ump;
+    let darker = ctx.palette.contrast_sign < 0.0;
+    shade(img, centre, sigma, law.amplitude(depth), darker)
+}
+
+/// Shade a Gaussian of `sigma_px` and `amplitude` gray levels centred on `centre` (px) into the
+/// 8-bit 3-channel `img`: darker (bright field) or brighter, within 3σ.
+pub(crate) fn shade(
+    img: &mut Mat,
+    centre: [f64; 2],
+    sigma_px: f64,
+    amplitude: f64,
+    darker: bool,
+) -> opencv::Result<()> {
+    let reach = (3.0 * sigma_px).ceil() as i32 + 1;
     let (cx, cy) = (centre[0].round() as i32, centre[1].round() as i32);
     let x0 = (cx - reach).max(0);
     let y0 = (cy - reach).max(0);
-    let x1 = (cx + reach).min(ctx.width);
-    let y1 = (cy + reach).min(ctx.height);
+    let x1 = (cx + reach).min(img.cols());
+    let y1 = (cy + reach).min(img.rows());
     if x1 <= x0 || y1 <= y0 {
         return Ok(());
     }
     let rect = Rect::new(x0, y0, x1 - x0, y1 - y0);
     let mut shade =
         Mat::new_rows_cols_with_default(rect.height, rect.width, core::CV_8UC3, Scalar::all(0.0))?;
-    let a = amplitude(depth);
     for y in 0..rect.height {
         for x in 0..rect.width {
             let dx = f64::from(x0 + x) - centre[0];
             let dy = f64::from(y0 + y) - centre[1];
-            let v = a * (-(dx * dx + dy * dy) / (2.0 * sigma * sigma)).exp();
+            let v = amplitude * (-(dx * dx + dy * dy) / (2.0 * sigma_px * sigma_px)).exp();
             let px = shade.at_2d_mut::<core::Vec3b>(y, x)?;
             let g = v.round().clamp(0.0, 255.0) as u8;
             *px = core::Vec3b::from([g, g, g]);
@@ -61,7 +102,7 @@ pub(super) fn draw(
     }
     let mut roi = img.roi_mut(rect)?;
     let base = roi.try_clone()?;
-    if ctx.palette.contrast_sign < 0.0 {
+    if darker {
         core::subtract(&base, &shade, &mut roi, &core::no_array(), -1)
     } else {
         core::add(&base, &shade, &mut roi, &core::no_array(), -1)
@@ -74,8 +115,9 @@ mod tests {
 
     #[test]
     fn the_dimple_deepens_and_widens_with_the_tip_s_depth() {
-        assert!(amplitude(1.0) < amplitude(4.0));
-        assert_eq!(amplitude(100.0), 45.0);
-        assert!(sigma_um(10.0) < sigma_um(100.0));
+        let law = NEEDLE_IN_AGAROSE;
+        assert!(law.amplitude(1.0) < law.amplitude(4.0));
+        assert_eq!(law.amplitude(100.0), 45.0);
+        assert!(law.sigma_um(10.0) < law.sigma_um(100.0));
     }
 }

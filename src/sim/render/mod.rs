@@ -8,7 +8,7 @@ mod background;
 mod blastoderm;
 mod coagulum;
 mod curled;
-mod dimple;
+pub(crate) mod dimple;
 mod draw;
 mod embryo;
 mod impurities;

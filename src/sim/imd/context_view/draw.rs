@@ -48,7 +48,7 @@ impl View {
     }
 
     /// The canvas pixel of a table point, or `None` behind the camera.
-    fn project(&self, p: &Point3<f64>) -> Option<Point2<f64>> {
+    pub(super) fn project(&self, p: &Point3<f64>) -> Option<Point2<f64>> {
         let c = self.pose * p;
         (c.z > NEAR_MM).then(|| {
             let q = self.k * c.coords;

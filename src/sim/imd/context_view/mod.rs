@@ -12,10 +12,12 @@
 
 mod camera;
 mod draw;
+mod injector;
 
 #[cfg(test)]
 mod tests;
 
+use crate::sim::imd::pipette::PipetteMount;
 use crate::sim::imd::scene::{ContextCameraTruth, ImdScene};
 use crate::vision::error::{CvContext, VisionError};
 use crate::vision::pose::aruco::{MarkerDetector, dictionary_by_name};
@@ -50,6 +52,7 @@ pub struct ContextRenderer {
     scene: ImdScene,
     markers: Markers,
     cameras: Vec<CameraCache>,
+    injector: Option<(PipetteMount, Vector3<f64>)>,
 }
 
 impl ContextRenderer {
@@ -70,7 +73,14 @@ impl ContextRenderer {
                 textures: HashMap::new(),
             },
             cameras,
+            injector: None,
         })
+    }
+
+    /// Show the nano injector with its pipette's tip at `tip_mm` (table frame) in the frames
+    /// rendered from now on (seed 000 Fig. 2), or no injector.
+    pub fn set_injector(&mut self, injector: Option<(PipetteMount, Vector3<f64>)>) {
+        self.injector = injector;
     }
 
     /// The 8-bit BGR frame context camera `camera` grabs (seed 000 III-A) at rig time `t_s`, the
@@ -105,6 +115,9 @@ impl ContextRenderer {
         let mut canvas = cache.background.try_clone().op(OP)?;
         self.markers
             .draw_stage(&mut canvas, &view, &self.scene, stage_origin_mm)?;
+        if let Some((mount, tip_mm)) = &self.injector {
+            injector::draw_injector(&mut canvas, &view, mount, tip_mm)?;
+        }
         let mut frame = Mat::default();
         let (m1, m2) = &cache.map;
         let (linear, room) = (imgproc::INTER_LINEAR, Scalar::all(ROOM));

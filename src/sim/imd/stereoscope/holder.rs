@@ -1,7 +1,9 @@
 //! The sample holder of seed 000 II-C and III-C in its own frame (disk, cavity, gel, the hybrid
 //! markers) and the ground truth of where its rim lies in the stereoscope's view (III-C).
 
-use super::StereoscopeModel;
+use super::{StereoscopeModel, render_stereoscope};
+use crate::vision::VisionError;
+use crate::vision::holder::Tile;
 
 /// One hybrid marker of seed 000 III-C: a cross with a circle at the end of its radial arm that
 /// points towards the holder centre.
@@ -58,6 +60,46 @@ impl Default for SampleHolder {
             circle_radius_mm: 1.0,
             markers: inner.chain(outer).collect(),
         }
+    }
+}
+
+impl SampleHolder {
+    /// The 5 × 5 grid search of seed 000 III-C over 1.1 cm as the simulated stereoscope sees it,
+    /// in focus, for scan files and tests. The stage frame of the tiles is the holder's with y
+    /// flipped (image +y = stage +y) and its origin at `-holder_center_mm`, so the holder centre
+    /// lies at `holder_center_mm` in it; the middle tile's centre is `scan_centre_mm` there.
+    pub fn grid_scan(
+        &self,
+        model: &StereoscopeModel,
+        scan_centre_mm: [f64; 2],
+        holder_center_mm: [f64; 2],
+        noise_seed: u64,
+    ) -> Result<Vec<Tile>, VisionError> {
+        let step = 11.0 / 4.0;
+        let mut tiles = Vec::with_capacity(25);
+        for row in 0..5 {
+            for col in 0..5 {
+                let center_mm = [
+                    scan_centre_mm[0] + (col as f64 - 2.0) * step,
+                    scan_centre_mm[1] + (row as f64 - 2.0) * step,
+                ];
+                let view = [
+                    center_mm[0] - holder_center_mm[0],
+                    center_mm[1] - holder_center_mm[1],
+                ];
+                let seed = noise_seed
+                    .wrapping_mul(31)
+                    .wrapping_add((row * 5 + col) as u64);
+                let image = render_stereoscope(model, self, [-view[0], view[1], 0.0], 0.0, seed)?;
+                tiles.push(Tile {
+                    image,
+                    row,
+                    col,
+                    center_mm,
+                });
+            }
+        }
+        Ok(tiles)
     }
 }
 

@@ -24,6 +24,8 @@ mod tests;
 pub use holder::{HolderEdgeTruth, MarkerPlacement, SampleHolder, holder_edge_truth};
 pub use model::StereoscopeModel;
 
+use crate::sim::imd::pipette::gel::draw_dimple;
+use crate::sim::imd::pipette::stereo::{PipetteInView, draw_pipette};
 use crate::vision::error::{CvContext, VisionError};
 use defocus::defocused;
 use draw::compose;
@@ -42,6 +44,28 @@ pub fn render_stereoscope(
     focal_plane_z_mm: f64,
     noise_seed: u64,
 ) -> Result<Mat, VisionError> {
+    let extras = StereoExtras::default();
+    render_stereoscope_with(
+        model,
+        holder,
+        holder_centre_table_mm,
+        focal_plane_z_mm,
+        &extras,
+        noise_seed,
+    )
+}
+
+/// [`render_stereoscope`] with the pipette and the lamp's brightness of `extras`: the dimple
+/// is shaded into the sharp holder, the pipette drawn over the defocused frame with its own
+/// depth-dependent blur, then the lamp's gain and the noise.
+pub fn render_stereoscope_with(
+    model: &StereoscopeModel,
+    holder: &SampleHolder,
+    holder_centre_table_mm: [f64; 3],
+    focal_plane_z_mm: f64,
+    extras: &StereoExtras,
+    noise_seed: u64,
+) -> Result<Mat, VisionError> {
     model.check()?;
     if holder_centre_table_mm.iter().any(|v| !v.is_finite()) || !focal_plane_z_mm.is_finite() {
         return Err(VisionError::InvalidParams {
@@ -53,11 +77,42 @@ pub fn render_stereoscope(
     }
     let defocus_um = (holder_centre_table_mm[2] - focal_plane_z_mm) * 1e3;
     with_cache(model, holder, |cache| {
-        let sharp = compose(cache, holder_centre_table_mm)?;
-        let soft = defocused(&sharp, model.blur_sigma_px(defocus_um))?;
+        let mut sharp = compose(cache, holder_centre_table_mm)?;
+        if let Some(view) = &extras.pipette {
+            let centre = holder_centre_table_mm.into();
+            draw_dimple(&mut sharp, model, holder, &centre, &view.tip_mm)?;
+        }
+        let mut soft = defocused(&sharp, model.blur_sigma_px(defocus_um))?;
+        if let Some(view) = &extras.pipette {
+            draw_pipette(&mut soft, defocus::FIXED, model, view, focal_plane_z_mm)?;
+        }
+        if extras.lamp_gain != 1.0 {
+            use opencv::prelude::MatTraitConst;
+            let bright = std::mem::take(&mut soft);
+            bright.convert_to(&mut soft, -1, extras.lamp_gain, 0.0)?;
+        }
         cache.with_noise(&soft, noise_seed)
     })
     .op(OP)
+}
+
+/// What the stereoscope sees besides the holder: the pipette (and the dimple its tip presses
+/// into the gel, seed 000 III-D), and the lamp's brightness this frame (1: nominal; a lamp's
+/// ripple or flicker moves it by a percent or so).
+pub struct StereoExtras<'a> {
+    /// The pipette, if it is over the stage.
+    pub pipette: Option<PipetteInView<'a>>,
+    /// Brightness factor of the lamp.
+    pub lamp_gain: f64,
+}
+
+impl Default for StereoExtras<'_> {
+    fn default() -> Self {
+        Self {
+            pipette: None,
+            lamp_gain: 1.0,
+        }
+    }
 }
 
 const OP: &str = "stereoscope render";
