@@ -108,9 +108,6 @@ pub fn choose_by_rim(
                 let win = SearchWindow::new(frame, region.rect(), surround_px, shrink, crop)?;
                 found.extend(hough_circles(&win.image, win.roi, seed_settings, true)?);
                 found.extend(blob_candidates(&win.image, win.roi, radii)?);
-                for c in &mut found {
-                    c.contrast = Some(yolk_contrast(&win.image, c.center_px, c.radius_px)?);
-                }
                 Some(win)
             }
             None => None,
@@ -141,36 +138,63 @@ pub fn choose_by_rim(
             yolk,
         });
     }
-    let candidates: Vec<Candidate> = scored.iter().map(|s| s.frame).collect();
-    let eligible = |s: &&Scored| {
+    // The yolk test is the costly part of a candidate's check (a dozen masked means), so it
+    // runs in order of rim strength and only as far as the choice needs: up to the strongest
+    // rim that passes it, then over the rivals within `rival_fraction` of that rim.
+    scored.sort_by(|a, b| b.score.strength.total_cmp(&a.score.strength));
+    let eligible = |s: &Scored| {
         s.local
             .contrast
             .is_none_or(|contrast| contrast >= p.min_yolk_contrast)
     };
-    let Some(best) = scored
-        .iter()
-        .filter(eligible)
-        .max_by(|a, b| a.score.strength.total_cmp(&b.score.strength))
-    else {
+    let mut best = None;
+    for (i, s) in scored.iter_mut().enumerate() {
+        test_yolk(s, &windows)?;
+        if eligible(s) {
+            best = Some(i);
+            break;
+        }
+    }
+    let candidates: Vec<Candidate> = scored.iter().map(|s| s.frame).collect();
+    let Some(best) = best else {
         return Ok(Choice::not_found(
             no_yolk_reason(&candidates, p),
             candidates,
         ));
     };
+    let floor = p.rival_fraction * scored[best].score.strength;
+    let rivals = scored[best + 1..]
+        .iter_mut()
+        .take_while(|s| s.score.strength >= floor);
+    for s in rivals {
+        test_yolk(s, &windows)?;
+    }
+    let candidates: Vec<Candidate> = scored.iter().map(|s| s.frame).collect();
+    let best = &scored[best];
     let distance = |a: [f64; 2], b: [f64; 2]| (a[0] - b[0]).hypot(a[1] - b[1]);
     let chosen = scored
         .iter()
-        .filter(eligible)
+        .filter(|s| s.score.strength >= floor && eligible(s))
         .filter(|s| {
             std::ptr::eq(*s, best)
-                || (s.score.strength >= p.rival_fraction * best.score.strength
-                    && distance(s.frame.center_px, best.frame.center_px) > f64::from(r_max))
+                || distance(s.frame.center_px, best.frame.center_px) > f64::from(r_max)
         })
         .min_by(|a, b| {
             distance(a.frame.center_px, expected).total_cmp(&distance(b.frame.center_px, expected))
         })
         .unwrap_or(best);
     settle(chosen, &windows[chosen.window], inputs.gray, candidates, p)
+}
+
+/// The yolk test of seed 001's yolk map (`yolk_contrast`) for `s`, in its window, when the
+/// yolk test is on; recorded on the candidate.
+fn test_yolk(s: &mut Scored, windows: &[Window]) -> Result<(), VisionError> {
+    if let Some(win) = &windows[s.window].yolk {
+        let contrast = yolk_contrast(&win.image, s.local.center_px, s.local.radius_px)?;
+        s.local.contrast = Some(contrast);
+        s.frame.contrast = Some(contrast);
+    }
+    Ok(())
 }
 
 /// Refits the chosen circle to its rim, then refuses it when black inside or without a round
