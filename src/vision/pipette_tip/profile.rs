@@ -144,7 +144,9 @@ mod tests {
                 )
             })
             .collect();
-        let sigmas: Vec<f64> = (0..40).map(|k| 0.7 * 1.1f64.powi(k)).collect();
+        // A fine σ ladder: the ladder's step biases t0 (with 10 % steps the nearest σ, 5.7,
+        // puts it 0.5 px short here), and this test is about the model, not the ladder.
+        let sigmas: Vec<f64> = (0..120).map(|k| 0.7 * 1.02f64.powi(k)).collect();
         let fit = fit_end(&samples, [-20.0, 20.0], 0.5, &sigmas).unwrap();
         assert!((fit.t0 - t0).abs() < 0.3, "{fit:?}");
     }
