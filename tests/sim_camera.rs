@@ -5,7 +5,7 @@ use microinject::devices::{Camera, Manipulator, MoveSpeed, XyStage};
 use microinject::layout::{MamLayout, SampleKind};
 use microinject::sim::devices::camera::SimCamera;
 use microinject::sim::devices::{SimRig, SimRigConfig};
-use microinject::sim::{CameraModel, EmbryoMix, Illumination, Look, Scene, SceneOptions};
+use microinject::sim::{CameraModel, Illumination, Scene, SceneOptions};
 use microinject::tasks::Cancel;
 use opencv::core::{self, Mat};
 use opencv::prelude::*;
@@ -22,11 +22,6 @@ fn layout() -> MamLayout {
 
 /// A rig whose stage starts with well (m, n) on the optical axis, and its camera.
 fn rig_at(well: (u32, u32)) -> (SimRig, SimCamera) {
-    rig_with(well, &SceneOptions::default())
-}
-
-/// As [`rig_at`], with the scene drawn from `options`.
-fn rig_with(well: (u32, u32), options: &SceneOptions) -> (SimRig, SimCamera) {
     let layout = layout();
     let mut config = SimRigConfig::default();
     let c = layout.well_center_um(well.0, well.1);
@@ -35,7 +30,7 @@ fn rig_with(well: (u32, u32), options: &SceneOptions) -> (SimRig, SimCamera) {
         config.dish_origin_um[1] + c[1],
     ];
     let rig = SimRig::virtual_time(config);
-    let scene = Scene::generate(&layout, 21, options);
+    let scene = Scene::generate(&layout, 21, &SceneOptions::default());
     let camera = SimCamera::new(
         Arc::clone(&rig.world),
         scene,
@@ -95,13 +90,7 @@ fn stage_move_brings_the_next_well_into_view() {
 
 #[test]
 fn needle_at_injection_point_appears_at_the_image_centre() {
-    // A clear yolk under the tip: over a cell cap, a curled body or a dead embryo the glass
-    // darkens an already dark picture by less, and the needle is what this test looks at.
-    let options = SceneOptions {
-        embryo_mix: EmbryoMix::only(Look::CellMass),
-        ..SceneOptions::default()
-    };
-    let (mut rig, mut camera) = rig_with((2, 4), &options);
+    let (mut rig, mut camera) = rig_at((2, 4));
     let (standby, _) = camera.grab_with_truth().expect("grab");
     let b = SimRigConfig::default().needle_tip_at_axis_um;
     rig.manipulator
@@ -115,8 +104,18 @@ fn needle_at_injection_point_appears_at_the_image_centre() {
     );
     let mut diff = Mat::default();
     core::absdiff(&standby.image, &at_b.image, &mut diff).expect("absdiff");
-    let left_of_tip = Mat::roi(&diff, core::Rect::new(400, 497, 230, 30)).expect("roi");
-    assert!(core::mean(&left_of_tip, &core::no_array()).expect("mean")[0] > 20.0);
+    // Where the needle crosses bare agarose, left of the chorion (about 1.1 mm across, centred
+    // on the tip): over the darker embryo the glass's shadow takes less off in gray levels.
+    let mean_in = |rect| {
+        let roi = Mat::roi(&diff, rect).expect("roi");
+        core::mean(&roi, &core::no_array()).expect("mean")[0]
+    };
+    let on_needle = mean_in(core::Rect::new(150, 497, 230, 30));
+    let beside_it = mean_in(core::Rect::new(150, 700, 230, 30));
+    assert!(
+        on_needle > 20.0 && beside_it < 6.0,
+        "the needle changes the picture by {on_needle:.1} gray levels, noise by {beside_it:.1}"
+    );
 }
 
 #[test]
