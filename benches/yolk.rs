@@ -1,5 +1,6 @@
 //! Criterion benchmark of the whole yolk / embryo-centre pipeline (seed 001 Fig. 1) on simulated
-//! frames at 1280×1024 and 2448×2048, and the two ways of computing the excessive dilation.
+//! frames at 1280×1024 and 2448×2048, the two ways of computing the excessive dilation, and
+//! seed 001's steps alone (`YolkParams::paper`, the robustness steps off) for the ratio.
 //! Run: `cargo bench --bench yolk` (medians are what the README quotes).
 
 use criterion::{Criterion, criterion_group, criterion_main};
@@ -37,14 +38,24 @@ fn pipeline(c: &mut Criterion) {
     };
     for (name, camera) in [("1280x1024", small), ("2448x2048", large)] {
         let images = frames(&camera);
-        for mode in [DilationMode::SingleLarge, DilationMode::Iterated] {
+        let variants = [
+            ("SingleLarge", YolkParams::default()),
+            (
+                "Iterated",
+                YolkParams {
+                    dilation_mode: DilationMode::Iterated,
+                    ..YolkParams::default()
+                },
+            ),
+            ("seed 001 steps only", YolkParams::paper()),
+        ];
+        for (variant, params) in variants {
             let params = YolkParams {
                 um_per_px: camera.um_per_px,
-                dilation_mode: mode,
-                ..YolkParams::default()
+                ..params
             };
             let mut i = 0;
-            c.bench_function(&format!("yolk pipeline {name} {mode:?}"), |b| {
+            c.bench_function(&format!("yolk pipeline {name} {variant}"), |b| {
                 b.iter(|| {
                     i = (i + 1) % images.len();
                     black_box(detect_yolk_fast(&images[i], &params).expect("detect"))
