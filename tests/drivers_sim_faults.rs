@@ -4,6 +4,7 @@
 use microinject::devices::drivers::sutter_mpc200::{Mpc200, Mpc200Config};
 use microinject::devices::{DeviceError, Manipulator, MoveSpeed, XyStage};
 use microinject::sim::pty::Fault;
+use microinject::sim::pty::bbd103::KEEPALIVE_LIMIT;
 use microinject::tasks::Cancel;
 use std::io::{Read, Write};
 use std::time::{Duration, Instant};
@@ -194,7 +195,7 @@ fn simulated_bbd103_status_updates_stop_without_keep_alive() {
     p.write_all(&[0x11, 0x00, 0x00, 0x00, 0x21, 0x01]).unwrap();
     let first = read_for(&mut p, Duration::from_millis(500));
     assert!(first.len() >= 20 && first[..6] == [0x91, 0x04, 0x0E, 0x00, 0x81, 0x21]);
-    std::thread::sleep(Duration::from_secs(2));
+    std::thread::sleep(KEEPALIVE_LIMIT + Duration::from_millis(500));
     p.clear(serialport::ClearBuffer::Input).unwrap();
     assert!(read_for(&mut p, Duration::from_millis(400)).is_empty());
 }

@@ -8,8 +8,10 @@
 //! Choices where PROTOCOLS.md is silent: homing runs to 0 at the bay's max velocity and clears
 //! the homed bit until MOVE_HOMED (pylablib waits for that bit after MOVE_HOME); a bay
 //! starts enabled and not homed; HW_GET_INFO carries serial 73000001, model "BBD103" and zeros
-//! elsewhere; the status block's velocity field is 0; updates stop after 1.5 s without a
-//! keep-alive (the document says "at least once a second"; the slack absorbs host jitter);
+//! elsewhere; the status block's velocity field is 0; updates stop after 3 s without a
+//! keep-alive (the document says "at least once a second"; the slack absorbs host jitter:
+//! thorlabs-apt-device sends one every 0.9 s from its event loop, and on a loaded 2-core
+//! machine a 1.5 s limit may have cut its updates off mid-test, see tests/drivers_conformance);
 //! messages outside the table (e.g. GENMOVEPARAMS, HW_DISCONNECT) get no answer.
 
 mod handle;
@@ -24,7 +26,7 @@ use std::sync::Arc;
 use std::time::Duration;
 
 /// Keep-alive limit of the simulator's status updates (see the module doc).
-pub const KEEPALIVE_LIMIT: Duration = Duration::from_millis(1500);
+pub const KEEPALIVE_LIMIT: Duration = Duration::from_millis(3000);
 /// Status update period: a fixed 10 Hz (PROTOCOLS.md).
 pub const UPDATE_PERIOD: Duration = Duration::from_millis(100);
 
