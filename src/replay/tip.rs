@@ -100,25 +100,10 @@ fn replay_one(path: &Path, locator: &mut dyn TipLocator) -> TipRecord {
 
 /// Counts and median time of a replay, for the terminal.
 pub fn summarize(records: &[TipRecord]) -> String {
-    let mut ms: Vec<f64> = Vec::new();
-    let (mut found, mut not_found, mut errors) = (0, 0, 0);
-    for r in records {
-        match r {
-            TipRecord::Found { ms: t, .. } => {
-                found += 1;
-                ms.push(*t);
-            }
-            TipRecord::NotFound { ms: t, .. } => {
-                not_found += 1;
-                ms.push(*t);
-            }
-            TipRecord::Error { .. } => errors += 1,
-        }
-    }
-    ms.sort_by(f64::total_cmp);
-    let median = ms.get(ms.len() / 2).copied().unwrap_or(0.0);
-    format!(
-        "{} images: {found} found, {not_found} without a tip, {errors} unreadable; median {median:.1} ms per image",
-        records.len()
-    )
+    let tallies = records.iter().map(|r| match r {
+        TipRecord::Found { ms, .. } => super::Tally::Found(*ms),
+        TipRecord::NotFound { ms, .. } => super::Tally::NotFound(*ms),
+        TipRecord::Error { .. } => super::Tally::Unreadable,
+    });
+    super::summary_line(tallies, "without a tip")
 }

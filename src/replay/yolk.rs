@@ -153,25 +153,10 @@ fn replay_one(path: &Path, overlays: Option<&Path>, params: &YolkParams) -> Yolk
 
 /// Counts and median time of a replay, for the terminal.
 pub fn summarize(records: &[YolkRecord]) -> String {
-    let mut ms: Vec<f64> = Vec::new();
-    let (mut found, mut not_found, mut errors) = (0, 0, 0);
-    for r in records {
-        match r {
-            YolkRecord::Found { ms: t, .. } => {
-                found += 1;
-                ms.push(*t);
-            }
-            YolkRecord::NotFound { ms: t, .. } => {
-                not_found += 1;
-                ms.push(*t);
-            }
-            YolkRecord::Error { .. } => errors += 1,
-        }
-    }
-    ms.sort_by(f64::total_cmp);
-    let median = ms.get(ms.len() / 2).copied().unwrap_or(0.0);
-    format!(
-        "{} images: {found} found, {not_found} not found, {errors} unreadable; median {median:.1} ms per image",
-        records.len()
-    )
+    let tallies = records.iter().map(|r| match r {
+        YolkRecord::Found { ms, .. } => super::Tally::Found(*ms),
+        YolkRecord::NotFound { ms, .. } => super::Tally::NotFound(*ms),
+        YolkRecord::Error { .. } => super::Tally::Unreadable,
+    });
+    super::summary_line(tallies, "not found")
 }
