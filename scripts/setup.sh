@@ -2,9 +2,12 @@
 # Installs what microinject needs on a Debian machine, when missing. Sourced by run.sh and test.sh.
 set -euo pipefail
 
+# libaravis-dev's aravis-0.8.pc names libusb-1.0 (Requires.private), which pkg-config reads for
+# --cflags, but the package does not depend on libusb-1.0-0-dev: both are listed. aravis-tools
+# has arv-fake-gv-camera-0.8 for tests/aravis_camera.rs.
 MICROINJECT_DEBS=(
   libopencv-dev clang libclang-dev pkg-config libudev-dev libgtk-3-dev libxkbcommon-dev
-  mesa-vulkan-drivers xvfb
+  mesa-vulkan-drivers xvfb libaravis-dev libusb-1.0-0-dev aravis-tools
 )
 
 microinject_missing_debs() {

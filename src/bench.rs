@@ -13,6 +13,7 @@ use std::path::Path;
 use std::time::{Duration, Instant};
 
 pub mod batch;
+pub mod camera;
 pub mod focus;
 pub mod holder;
 pub mod imd;
@@ -43,6 +44,19 @@ pub enum BenchCommand {
         /// Rig file (every role simulated: virtual rig time).
         #[arg(long, default_value = crate::cli::DEFAULT_RIG)]
         rig: std::path::PathBuf,
+    },
+    /// The rig file's camera, opened as the app opens it and grabbed back to back: frames/s,
+    /// the interval between frames on the rig clock and the grab call's time.
+    Camera {
+        /// Rig file (e.g. layouts/rig-aravis-fake.toml with the fake GigE camera running).
+        #[arg(long)]
+        rig: std::path::PathBuf,
+        /// MAM layout file, for the simulated roles.
+        #[arg(long, default_value = DEFAULT_LAYOUT)]
+        layout: std::path::PathBuf,
+        /// Frames to grab.
+        #[arg(long, default_value_t = 500)]
+        frames: usize,
     },
     /// Long runs stay flat (issue 13 item 2): whole MAMs one after the other in one process on
     /// one journal, set up once, in virtual rig time: resident memory after every sample, the
@@ -97,15 +111,19 @@ pub enum BenchCommand {
         #[arg(long, default_value_t = 2024)]
         seed: u64,
     },
-    /// Stage alignment and autofocus of seed 000 (Table I) on the simulated IMD rig from random
-    /// placements: rig time per stage and the true errors.
+    /// Seed 000's one-click IMD run (Table I, IV-B's 30 trials) on the simulated IMD rig from
+    /// random placements of the stage and the pipette: rig time per stage, the success rate
+    /// and the true errors, judged after each run.
     Imd {
-        /// Random placements per focus method.
-        #[arg(long, default_value_t = 10)]
+        /// Random placements (one full run each).
+        #[arg(long, default_value_t = 30)]
         trials: usize,
         /// Seed of the placements.
         #[arg(long, default_value_t = 1)]
         seed: u64,
+        /// Also time stage alignment and autofocus with the ternary search as written.
+        #[arg(long)]
+        ternary: bool,
     },
     /// Stop latency of the real MPC-200 and BBD103 drivers against the pty simulators: Stop
     /// at a random moment of a move of a few mm, until the device is at rest (issue 10 item 2).
@@ -140,6 +158,11 @@ pub fn run(which: BenchCommand) -> anyhow::Result<()> {
         BenchCommand::Batch { layout, seed, rig } => {
             batch::run(&resolve_shipped(&rig), &resolve_shipped(&layout), seed)
         }
+        BenchCommand::Camera {
+            rig,
+            layout,
+            frames,
+        } => camera::run(&resolve_shipped(&rig), &resolve_shipped(&layout), frames),
         BenchCommand::Soak {
             mams,
             layout,
@@ -156,7 +179,11 @@ pub fn run(which: BenchCommand) -> anyhow::Result<()> {
             seed,
             record,
         } => pose::run(steps, seed, record.as_deref()),
-        BenchCommand::Imd { trials, seed } => imd::run(trials, seed),
+        BenchCommand::Imd {
+            trials,
+            seed,
+            ternary,
+        } => imd::run(trials, seed, ternary),
         BenchCommand::Holder {
             scans,
             seed,

@@ -85,7 +85,7 @@ pub enum Command {
     },
     /// Run a vision pipeline over a folder of recorded images, one JSON line per image.
     Replay(ReplayArgs),
-    /// Write labelled frames of the simulated microscope (images + truth.jsonl).
+    /// Write labelled frames of the simulated microscope (images, truth.jsonl, labels.jsonl).
     SimFrames {
         /// Output folder.
         #[arg(long)]
@@ -108,6 +108,10 @@ pub enum Command {
         /// Share of the embryo wells holding a dead (coagulated) embryo, 0–1.
         #[arg(long, default_value_t = 0.0)]
         dead_share: f64,
+        /// Pixel size of the simulated camera, µm (the frame keeps its 1280 × 1024 px, so a
+        /// finer scale shows a smaller field).
+        #[arg(long)]
+        um_per_px: Option<f64>,
     },
     /// Auto microinjection of a whole layout without a window (seed 001 Fig. 6), journalled
     /// and resumable; needs a user (password on stdin) and a calibrated rig with B taught.
@@ -128,6 +132,10 @@ pub enum Command {
         /// Also link DIR/mpc200 and DIR/bbd103 to the ptys (the paths layouts/rig-sim-pty.toml names).
         #[arg(long)]
         link_dir: Option<PathBuf>,
+        /// A fault to queue at start, e.g. "mpc200 garble 3 0x20 after 10" (repeatable; more can
+        /// be typed on standard input while it serves, one per line; see `sim::pty::fault_spec`).
+        #[arg(long = "fault", value_parser = crate::sim::pty::fault_spec::parse_fault_request)]
+        faults: Vec<crate::sim::pty::FaultRequest>,
     },
 }
 
@@ -274,6 +282,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
             layout,
             stride,
             dead_share,
+            um_per_px,
         }) => {
             use crate::sim::dataset::{DatasetOptions, labelled_frames, write_frames};
             anyhow::ensure!(
@@ -285,7 +294,14 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
                 "--dead-share must lie between 0 and 1, not {dead_share}"
             );
             let layout = crate::layout::MamLayout::load(resolve_shipped(&layout))?;
-            let camera = crate::sim::CameraModel::default();
+            let mut camera = crate::sim::CameraModel::default();
+            if let Some(um_per_px) = um_per_px {
+                anyhow::ensure!(
+                    um_per_px.is_finite() && (0.5..=50.0).contains(&um_per_px),
+                    "--um-per-px must lie between 0.5 and 50, not {um_per_px}"
+                );
+                camera.um_per_px = um_per_px;
+            }
             let mut options = DatasetOptions {
                 seed,
                 well_stride: stride,
@@ -294,7 +310,10 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
             options.scene.embryo_mix = options.scene.embryo_mix.with_dead_share(dead_share);
             let frames = labelled_frames(&layout, &camera, &options, count)?;
             write_frames(&frames, &camera, &out, &format)?;
-            println!("wrote {count} frames and truth.jsonl to {}", out.display());
+            println!(
+                "wrote {count} frames, truth.jsonl and labels.jsonl to {}",
+                out.display()
+            );
             Ok(())
         }
         Some(Command::Batch(args)) => run_batch_command(&args),
@@ -312,8 +331,8 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         }
         Some(Command::Audit(args)) => crate::store::audit_cli::run(&args, &default_journal()),
         Some(Command::Bench { which }) => crate::bench::run(which),
-        Some(Command::SimDevices { link_dir }) => {
-            crate::sim::pty::run_sim_devices(link_dir.as_deref())
+        Some(Command::SimDevices { link_dir, faults }) => {
+            crate::sim::pty::run_sim_devices(link_dir.as_deref(), &faults)
         }
     }
 }
@@ -371,7 +390,7 @@ fn run_replay(args: &ReplayArgs) -> anyhow::Result<()> {
     let bar = indicatif::ProgressBar::new(0).with_style(indicatif::ProgressStyle::with_template(
         "{bar:40} {pos}/{len} images, {eta} left",
     )?);
-    let records = crate::replay::replay_yolk(
+    let replay = crate::replay::replay_yolk(
         &args.input,
         &args.out,
         args.overlays.as_deref(),
@@ -382,8 +401,9 @@ fn run_replay(args: &ReplayArgs) -> anyhow::Result<()> {
         },
     )?;
     bar.finish_and_clear();
-    let summary = crate::replay::yolk::summarize(&records);
-    println!("{summary}");
+    let records = replay.records;
+    println!("{}", crate::replay::yolk::summarize(&records));
+    println!("{}", crate::replay::yolk::step_medians(&replay.times));
     if let Some(labels) = &labels {
         use crate::replay::report::{LabelledRun, report_path, yolk_report};
         let set = std::fs::canonicalize(&args.input)

@@ -5,6 +5,7 @@
 
 use microinject::devices::drivers::sutter_mpc200::{Mpc200, Mpc200Config};
 use microinject::devices::drivers::thorlabs_apt::messages::{StopMode, status};
+use microinject::devices::drivers::thorlabs_apt::{Bbd103, Bbd103Config};
 use microinject::devices::{DeviceError, Manipulator, MoveSpeed, XyStage};
 use microinject::tasks::{Cancel, StopSignal};
 use std::io::BufRead;
@@ -162,6 +163,69 @@ fn sim_devices_command_prints_and_links_two_serving_ptys() {
         let mut m = Mpc200::open(port.to_str().unwrap(), Mpc200Config::default()).unwrap();
         assert_eq!(m.firmware().unwrap().major, 3);
     });
+    child.kill().unwrap();
+    child.wait().unwrap();
+    if let Err(p) = outcome {
+        std::panic::resume_unwind(p);
+    }
+}
+
+#[test]
+fn sim_devices_takes_faults_from_its_command_line_and_its_standard_input() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_microinject"))
+        .args(["sim-devices", "--fault", "bbd103 go-silent", "--link-dir"])
+        .arg(dir.path())
+        .stdin(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut stdin = child.stdin.take().unwrap();
+    let stdout = child.stdout.take().unwrap();
+    let (tx, rx) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        for line in std::io::BufReader::new(stdout).lines() {
+            let _ = tx.send(line.unwrap());
+        }
+    });
+    let next_line = || rx.recv_timeout(Duration::from_secs(60)).expect("a line");
+    let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        next_line();
+        next_line();
+        let bbd_port = dir.path().join("bbd103");
+        let e = Bbd103::open(bbd_port.to_str().unwrap(), Bbd103Config::default())
+            .err()
+            .expect("a silent BBD103 cannot be opened");
+        assert!(matches!(e, DeviceError::Timeout { .. }), "{e}");
+        assert!(e.to_string().contains("BBD103"), "{e}");
+        let port = dir.path().join("mpc200");
+        let mut m = Mpc200::open(port.to_str().unwrap(), Mpc200Config::default()).unwrap();
+        m.position_um().expect("no fault queued on the MPC-200 yet");
+        use std::io::Write;
+        writeln!(stdin, "mpc200 melt").unwrap();
+        writeln!(stdin, "mpc200 silence").unwrap();
+        assert_eq!(
+            next_line(),
+            "ok mpc200 silence",
+            "the bad request is refused"
+        );
+        let e = m.position_um().expect_err("the reply never comes");
+        assert!(
+            matches!(
+                e,
+                DeviceError::Timeout {
+                    operation: "get position",
+                    ..
+                }
+            ),
+            "{e}"
+        );
+        writeln!(stdin, "mpc200 garbage ff ff ff").unwrap();
+        assert_eq!(next_line(), "ok mpc200 garbage ff ff ff");
+        let e = m.position_um().expect_err("garbage is not a position");
+        assert!(e.to_string().contains("MPC-200"), "{e}");
+        m.position_um().expect("the fault acted once");
+    }));
     child.kill().unwrap();
     child.wait().unwrap();
     if let Err(p) = outcome {

@@ -260,8 +260,9 @@ proptest! {
         sim in hostile_text(leak(shipped("layouts/rig-sim.toml"))),
         lab in hostile_text(leak(shipped("layouts/rig-lab-example.toml"))),
         pty in hostile_text(leak(shipped("layouts/rig-sim-pty.toml"))),
+        aravis in hostile_text(leak(shipped("layouts/rig-aravis-fake.toml"))),
     ) {
-        for text in [sim, lab, pty] {
+        for text in [sim, lab, pty, aravis] {
             match RigFile::parse(Path::new("layouts/hostile-rig.toml"), &text) {
                 Ok(rig) => {
                     for a in rig.stage.axes.iter().chain(rig.manipulator.axes.iter()) {

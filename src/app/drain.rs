@@ -160,7 +160,7 @@ impl MicroinjectApp {
             self.live_frames.pop_front();
         }
         if matches!(self.image.source, ViewSource::Live | ViewSource::Empty) {
-            self.displayed_bgr = Some(Arc::new(frame.bgr));
+            self.displayed_bgr = Some(frame.bgr);
             self.image.show(ctx, frame.rgb, ViewSource::Live);
         }
     }

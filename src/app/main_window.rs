@@ -347,7 +347,8 @@ impl MicroinjectApp {
         egui::Window::new("Help")
             .open(&mut self.help_open)
             .show(&ctx, super::help::help_ui);
-        self.imd.ui(&ctx, self.session.is_some());
+        let operator = self.session.as_ref().map(|s| s.user.as_str());
+        self.imd.ui(&ctx, operator, &self.journal_path);
         for command in commands {
             self.execute(command, &ctx);
         }

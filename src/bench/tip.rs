@@ -10,7 +10,7 @@ use crate::sim::imd::stereoscope::{
     SampleHolder, StereoExtras, StereoscopeModel, render_stereoscope_with,
 };
 use crate::vision::VisionError;
-use crate::vision::pipette_tip::TipLocator;
+use crate::vision::pipette_tip::{BackgroundTipLocator, TipLocator, TipSighting};
 use nalgebra::Vector3;
 use opencv::core::Mat;
 use rand::{Rng, SeedableRng};
@@ -26,6 +26,9 @@ const BANDS: usize = 4;
 pub struct TipFrame {
     /// The stereoscope frame (8-bit BGR).
     pub image: Mat,
+    /// The same view without the pipette, with its own sensor noise (the background frame the
+    /// workflow takes before the pipette enters the view).
+    pub background: Mat,
     /// The true tip, px.
     pub tip_px: [f64; 2],
     /// The tip's height above the focal plane, µm.
@@ -66,8 +69,11 @@ pub fn tip_frame(model: &StereoscopeModel, seed: u64, i: u64) -> Result<TipFrame
         lamp_gain: 1.0,
     };
     let image = render_stereoscope_with(model, &holder, centre, focal, &extras, rng.random())?;
+    let empty = StereoExtras::default();
+    let background = render_stereoscope_with(model, &holder, centre, focal, &empty, rng.random())?;
     Ok(TipFrame {
         image,
+        background,
         tip_px: model.px_from_table_mm([tip.x, tip.y]),
         defocus_um,
     })
@@ -127,13 +133,42 @@ pub fn tip_study(
     frames: usize,
     seed: u64,
 ) -> Result<TipStudy, VisionError> {
+    let name = locator.name().to_string();
+    study(model, &name, frames, seed, &mut |f| {
+        locator.locate(&f.image)
+    })
+}
+
+/// The study of [`BackgroundTipLocator`]: each frame against its own background frame.
+pub fn background_tip_study(
+    model: &StereoscopeModel,
+    frames: usize,
+    seed: u64,
+) -> Result<TipStudy, VisionError> {
+    let name = BackgroundTipLocator::new(&tip_frame(model, seed, 0)?.background)?
+        .name()
+        .to_string();
+    study(model, &name, frames, seed, &mut |f| {
+        BackgroundTipLocator::new(&f.background)?.locate(&f.image)
+    })
+}
+
+type Locate<'a> = dyn FnMut(&TipFrame) -> Result<Option<TipSighting>, VisionError> + 'a;
+
+fn study(
+    model: &StereoscopeModel,
+    name: &str,
+    frames: usize,
+    seed: u64,
+    locate: &mut Locate<'_>,
+) -> Result<TipStudy, VisionError> {
     let band_um = MAX_DEFOCUS_UM / BANDS as f64;
     let mut per_band: Vec<(usize, Vec<f64>)> = vec![(0, Vec::new()); BANDS];
     let (mut all, mut ms) = (Vec::new(), Vec::new());
     for i in 0..frames {
         let f = tip_frame(model, seed, i as u64)?;
         let started = std::time::Instant::now();
-        let seen = locator.locate(&f.image)?;
+        let seen = locate(&f)?;
         ms.push(started.elapsed().as_secs_f64() * 1e3);
         let err = seen.map_or(f64::INFINITY, |s| {
             (s.tip_px[0] - f.tip_px[0]).hypot(s.tip_px[1] - f.tip_px[1])
@@ -159,7 +194,7 @@ pub fn tip_study(
     let mut total = stats([0.0, MAX_DEFOCUS_UM], frames, &mut a);
     total.found = all.iter().filter(|v| v.is_finite()).count();
     Ok(TipStudy {
-        locator: locator.name().to_string(),
+        locator: name.to_string(),
         bands,
         all: total,
         median_ms: ms.get(ms.len() / 2).copied().unwrap_or(f64::NAN),
@@ -210,5 +245,6 @@ pub fn run(frames: usize, seed: u64, write: Option<&std::path::Path>) -> anyhow:
     }
     let mut locator = crate::vision::pipette_tip::GlassTipLocator::default();
     print!("{}", tip_study(&model, &mut locator, frames, seed)?);
+    print!("{}", background_tip_study(&model, frames, seed)?);
     Ok(())
 }

@@ -4,6 +4,7 @@
 //! `{"file": ..., "found": false, "reason": "..."}`, or `{"file": ..., "error": "..."}`.
 
 use crate::app::picture_list::list_images;
+use crate::vision::zebrafish::step_clock::StepTimes;
 use crate::vision::zebrafish::{Outcome, YolkParams, detect_yolk, detect_yolk_fast};
 use opencv::prelude::*;
 use serde::Serialize;
@@ -52,6 +53,15 @@ pub enum YolkRecord {
     Error { file: String, error: String },
 }
 
+/// What a replay gave: one record per image, and the step times of every image that was read.
+#[derive(Debug)]
+pub struct YolkReplay {
+    /// One per image, in file-name order.
+    pub records: Vec<YolkRecord>,
+    /// Where each read image's time went.
+    pub times: Vec<StepTimes>,
+}
+
 /// Run the yolk pipeline over every image in `input` (png, jpg, tif, bmp; sorted by name),
 /// writing one [`YolkRecord`] per line to `out` and, when `overlays` is given, the result image
 /// of each frame there. `progress` is called after each image with (done, total).
@@ -61,7 +71,7 @@ pub fn replay_yolk(
     overlays: Option<&Path>,
     params: &YolkParams,
     mut progress: impl FnMut(usize, usize),
-) -> Result<Vec<YolkRecord>, ReplayError> {
+) -> Result<YolkReplay, ReplayError> {
     let input_error = |source| ReplayError::Input {
         path: input.to_path_buf(),
         source,
@@ -82,8 +92,10 @@ pub fn replay_yolk(
     }
     let mut writer = std::io::BufWriter::new(std::fs::File::create(out).map_err(out_error(out))?);
     let mut records = Vec::with_capacity(files.len());
+    let mut times = Vec::with_capacity(files.len());
     for (i, path) in files.iter().enumerate() {
-        let record = replay_one(path, overlays, params);
+        let (record, time) = replay_one(path, overlays, params);
+        times.extend(time);
         let line = serde_json::to_string(&record).map_err(|e| ReplayError::Output {
             path: out.to_path_buf(),
             source: e.into(),
@@ -93,17 +105,24 @@ pub fn replay_yolk(
         progress(i + 1, files.len());
     }
     writer.flush().map_err(out_error(out))?;
-    Ok(records)
+    Ok(YolkReplay { records, times })
 }
 
-fn replay_one(path: &Path, overlays: Option<&Path>, params: &YolkParams) -> YolkRecord {
+fn replay_one(
+    path: &Path,
+    overlays: Option<&Path>,
+    params: &YolkParams,
+) -> (YolkRecord, Option<StepTimes>) {
     let file = path
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_default();
-    let error = |error: String| YolkRecord::Error {
-        file: file.clone(),
-        error,
+    let error = |error: String| {
+        let record = YolkRecord::Error {
+            file: file.clone(),
+            error,
+        };
+        (record, None)
     };
     let frame = match opencv::imgcodecs::imread(path, opencv::imgcodecs::IMREAD_COLOR) {
         Ok(m) if !m.empty() => m,
@@ -129,7 +148,7 @@ fn replay_one(path: &Path, overlays: Option<&Path>, params: &YolkParams) -> Yolk
             Err(e) => return error(format!("cannot write overlay {}: {e}", target.display())),
         }
     }
-    match detection.outcome {
+    let record = match detection.outcome {
         Outcome::Found {
             center_px,
             radius_px,
@@ -148,7 +167,8 @@ fn replay_one(path: &Path, overlays: Option<&Path>, params: &YolkParams) -> Yolk
             reason: reason.to_string(),
             ms,
         },
-    }
+    };
+    (record, Some(detection.times))
 }
 
 /// Counts and median time of a replay, for the terminal.
@@ -159,4 +179,33 @@ pub fn summarize(records: &[YolkRecord]) -> String {
         YolkRecord::Error { .. } => super::Tally::Unreadable,
     });
     super::summary_line(tallies, "not found")
+}
+
+/// The median time of each step over the images, in pipeline order, and their sum, for the
+/// terminal: where a frame's time goes (issue 13, hot paths).
+pub fn step_medians(times: &[StepTimes]) -> String {
+    let mut order: Vec<&'static str> = Vec::new();
+    let mut by_step: std::collections::HashMap<&'static str, Vec<f64>> = Default::default();
+    for (name, ms) in times.iter().flat_map(|t| t.steps.iter().copied()) {
+        if !by_step.contains_key(name) {
+            order.push(name);
+        }
+        by_step.entry(name).or_default().push(ms);
+    }
+    let median = |mut v: Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        v.get(v.len() / 2).copied().unwrap_or(0.0)
+    };
+    let mut out = String::from("median ms per step:\n");
+    let mut sum = 0.0;
+    for name in order {
+        let m = median(by_step.remove(name).unwrap_or_default());
+        sum += m;
+        out.push_str(&format!("  {m:8.2}  {name}\n"));
+    }
+    let total = median(times.iter().map(StepTimes::total_ms).collect());
+    out.push_str(&format!(
+        "  {sum:8.2}  sum of the step medians ({total:.2} median of the totals)"
+    ));
+    out
 }

@@ -111,6 +111,16 @@ pub(crate) fn positive(src: &Source, field: &str, v: &Spanned<f64>) -> Result<f6
     }
 }
 
+/// A finite number.
+pub(crate) fn finite(src: &Source, field: &str, v: &Spanned<f64>) -> Result<f64, RigError> {
+    let x = *v.get_ref();
+    if x.is_finite() {
+        Ok(x)
+    } else {
+        Err(src.error(v.span(), field, format!("{x} must be a finite number")))
+    }
+}
+
 /// An optional pixel count > 0.
 pub(crate) fn pixels(
     src: &Source,

@@ -6,6 +6,7 @@
 //! [`super::open_rig`].
 
 use crate::devices::InjectorSettings;
+use crate::devices::cameras::aravis::AravisSettings;
 use crate::devices::cameras::opencv::OpenCvSettings;
 use crate::devices::drivers::nanoject::SerialLine;
 use crate::devices::{AxisLimits, DeviceError};
@@ -109,6 +110,8 @@ pub enum CameraSpec {
     Sim,
     /// An OpenCV capture (`driver = "opencv"`): V4L2 index, device path or video file.
     OpenCv(OpenCvSettings),
+    /// A GenICam camera through Aravis (`driver = "aravis"`).
+    Aravis(AravisSettings),
     /// An image folder played as a stream (`driver = "folder"`).
     Folder {
         /// The folder (relative paths are resolved from the rig file's folder).

@@ -4,6 +4,7 @@
 //! part ([`crate::sim::plugin`]), like any other driver.
 
 use super::mapped::Mapped;
+use crate::devices::cameras::aravis::AravisCamera;
 use crate::devices::cameras::folder::FolderCamera;
 use crate::devices::cameras::opencv::OpenCvCamera;
 use crate::devices::drivers::nanoject::{NanojectIii, SerialLine, SerialTrigger};
@@ -159,6 +160,12 @@ pub fn open_rig(
             let c = OpenCvCamera::open(settings).map_err(fail("camera"))?;
             warnings.extend(c.report().warnings.iter().cloned());
             let name = format!("{} (opencv)", c.name());
+            (Box::new(c), name, None)
+        }
+        CameraSpec::Aravis(settings) => {
+            let c = AravisCamera::open(settings, Arc::clone(&clock)).map_err(fail("camera"))?;
+            warnings.extend(c.warnings().iter().cloned());
+            let name = format!("{} (aravis)", c.name());
             (Box::new(c), name, None)
         }
         CameraSpec::Folder { path, fps } => {

@@ -2,9 +2,10 @@
 //! their checks into [`RigFile`] (issue 4 item 9; the file format is documented in
 //! `layouts/rig-sim.toml`).
 
-use super::checks::{RawAxis, axes, pixels, positive, required, unknown_driver};
+use super::checks::{RawAxis, axes, finite, pixels, positive, required, unknown_driver};
 use super::spans::Source;
 use crate::devices::InjectorSettings;
+use crate::devices::cameras::aravis::{AravisSettings, PixelFormat};
 use crate::devices::cameras::opencv::{CaptureSource, OpenCvSettings};
 use crate::devices::drivers::nanoject::SerialLine;
 use crate::rig::file::{
@@ -67,6 +68,10 @@ struct RawCamera {
     #[serde(rename = "loop")]
     loop_file: Option<Spanned<bool>>,
     fps: Option<Spanned<f64>>,
+    device: Option<Spanned<String>>,
+    pixel_format: Option<Spanned<String>>,
+    exposure_us: Option<Spanned<f64>>,
+    gain: Option<Spanned<f64>>,
 }
 
 /// Parse and check a whole rig file.
@@ -199,11 +204,52 @@ fn camera(src: &Source, c: RawCamera) -> Result<CameraSpec, RigError> {
                 fps: positive(src, "camera.fps", fps)?,
             })
         }
+        "aravis" => aravis_camera(src, &c).map(CameraSpec::Aravis),
         _ => Err(unknown_driver(
             src,
             "camera",
             &c.driver,
-            "sim, opencv, folder",
+            "sim, opencv, aravis, folder",
         )),
     }
+}
+
+/// `driver = "aravis"`: optional `device`, `pixel_format` (default Mono8), `exposure_us`,
+/// `gain`, `fps`.
+fn aravis_camera(src: &Source, c: &RawCamera) -> Result<AravisSettings, RigError> {
+    if let Some(e) = &c.exposure {
+        let reason = "driver \"aravis\" takes exposure_us (µs)".into();
+        return Err(src.error(e.span(), "camera.exposure", reason));
+    }
+    if let Some(d) = c.device.as_ref().filter(|d| d.get_ref().trim().is_empty()) {
+        let reason = "empty; leave device out to open the first camera found".into();
+        return Err(src.error(d.span(), "camera.device", reason));
+    }
+    let pixel_format = match &c.pixel_format {
+        None => PixelFormat::Mono8,
+        Some(p) => PixelFormat::from_name(p.get_ref()).ok_or_else(|| {
+            let known: Vec<&str> = PixelFormat::ALL.iter().map(|f| f.name()).collect();
+            let reason = format!("\"{}\" is not one of {}", p.get_ref(), known.join(", "));
+            src.error(p.span(), "camera.pixel_format", reason)
+        })?,
+    };
+    Ok(AravisSettings {
+        device: c.device.as_ref().map(|d| d.get_ref().clone()),
+        pixel_format,
+        exposure_us: c
+            .exposure_us
+            .as_ref()
+            .map(|v| positive(src, "camera.exposure_us", v))
+            .transpose()?,
+        gain: c
+            .gain
+            .as_ref()
+            .map(|v| finite(src, "camera.gain", v))
+            .transpose()?,
+        fps: c
+            .fps
+            .as_ref()
+            .map(|v| positive(src, "camera.fps", v))
+            .transpose()?,
+    })
 }

@@ -104,3 +104,45 @@ fn malformed_rig_files_name_file_line_and_field() {
         "{e}"
     );
 }
+
+#[test]
+fn aravis_camera_fields_are_checked_by_name() {
+    let cam = "[camera]\ndriver = \"sim\"";
+    let l = line_of(cam);
+    let aravis = |rest: &str| edited(cam, &format!("[camera]\ndriver = \"aravis\"\n{rest}"));
+    assert_field_error(
+        aravis("pixel_format = \"Mono12Packed\""),
+        l + 2,
+        "camera.pixel_format",
+        "\"Mono12Packed\" is not one of Mono8, Mono16, RGB8",
+    );
+    assert_field_error(
+        aravis("exposure = 100.0"),
+        l + 2,
+        "camera.exposure",
+        "takes exposure_us",
+    );
+    assert_field_error(
+        aravis("exposure_us = -5.0"),
+        l + 2,
+        "camera.exposure_us",
+        "> 0",
+    );
+    assert_field_error(aravis("gain = nan"), l + 2, "camera.gain", "finite");
+    assert_field_error(aravis("fps = 0.0"), l + 2, "camera.fps", "> 0");
+    assert_field_error(aravis("device = \" \""), l + 2, "camera.device", "empty");
+    let first = aravis("").unwrap();
+    let crate::rig::file::CameraSpec::Aravis(s) = first.camera else {
+        panic!("{:?}", first.camera)
+    };
+    assert_eq!(
+        (s.device, s.pixel_format, s.exposure_us, s.gain, s.fps),
+        (
+            None,
+            crate::devices::cameras::aravis::PixelFormat::Mono8,
+            None,
+            None,
+            None
+        )
+    );
+}

@@ -20,8 +20,9 @@ pub struct LiveFrame {
     pub timestamp_ms: f64,
     /// The frame as an egui image, for the live view.
     pub rgb: egui::ColorImage,
-    /// The frame as grabbed (BGR), for Snap and vision.
-    pub bgr: Mat,
+    /// The frame as grabbed (BGR), for Snap and vision; shared with the workflows' newest
+    /// frame, not copied.
+    pub bgr: Arc<Mat>,
 }
 
 /// A change to the camera, run on the grabber thread between two frames.
@@ -29,8 +30,9 @@ pub type CameraCommand<C> = Box<dyn FnOnce(&mut C) + Send>;
 
 struct Shared {
     latest: Mutex<Option<LiveFrame>>,
-    /// The newest frame as grabbed, kept for workflows (the UI takes `latest`).
-    newest: Mutex<Option<Frame>>,
+    /// The newest frame as grabbed (the same pixels as `latest`'s), kept for workflows (the
+    /// UI takes `latest`); copied only when a workflow asks for it.
+    newest: Mutex<Option<(f64, Arc<Mat>)>>,
     last_error: Mutex<Option<String>>,
     running: AtomicBool,
     video_on: AtomicBool,
@@ -70,8 +72,9 @@ impl<C: Camera + 'static> Grabber<C> {
                     if worker.video_on.load(Ordering::SeqCst) {
                         seq += 1;
                         let outcome = camera.grab().map_err(|e| e.to_string()).and_then(|f| {
-                            *lock(&worker.newest) = Some(f.clone());
-                            to_live(seq, f.timestamp_ms, f.image)
+                            let image = Arc::new(f.image);
+                            *lock(&worker.newest) = Some((f.timestamp_ms, Arc::clone(&image)));
+                            to_live(seq, f.timestamp_ms, image)
                         });
                         match outcome {
                             Ok(frame) => {
@@ -163,10 +166,17 @@ impl FrameSource for GrabberFrames {
                     operation: "wait for a frame",
                 });
             }
-            if let Some(f) = lock(&self.shared.newest).as_ref()
-                && f.timestamp_ms >= t.as_secs_f64() * 1e3
+            if let Some((timestamp_ms, image)) = lock(&self.shared.newest).as_ref()
+                && *timestamp_ms >= t.as_secs_f64() * 1e3
             {
-                return Ok(f.clone());
+                return Ok(Frame {
+                    image: image.try_clone().map_err(|e| DeviceError::Protocol {
+                        device: self.name.clone(),
+                        command: "copy the newest frame",
+                        reason: e.to_string(),
+                    })?,
+                    timestamp_ms: *timestamp_ms,
+                });
             }
             if Instant::now() > deadline || !self.shared.running.load(Ordering::SeqCst) {
                 return Err(DeviceError::Timeout {
@@ -188,7 +198,7 @@ fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
 }
 
 /// Convert a BGR frame for display.
-fn to_live(seq: u64, timestamp_ms: f64, bgr: Mat) -> Result<LiveFrame, String> {
+fn to_live(seq: u64, timestamp_ms: f64, bgr: Arc<Mat>) -> Result<LiveFrame, String> {
     Ok(LiveFrame {
         seq,
         timestamp_ms,
@@ -197,19 +207,56 @@ fn to_live(seq: u64, timestamp_ms: f64, bgr: Mat) -> Result<LiveFrame, String> {
     })
 }
 
-/// An OpenCV 8-bit image (BGR, or single-channel gray) as an egui image.
+/// An OpenCV 8-bit image (BGR, or single-channel gray) as an egui image: one conversion,
+/// written by `cvt_color` straight into the image's pixels (RGBA, opaque, so premultiplied
+/// alpha equals straight alpha), with no intermediate RGB copy.
 pub fn mat_to_color_image(image: &Mat) -> Result<egui::ColorImage, String> {
     let code = match image.channels() {
-        1 => imgproc::COLOR_GRAY2RGB,
-        3 => imgproc::COLOR_BGR2RGB,
+        1 => imgproc::COLOR_GRAY2RGBA,
+        3 => imgproc::COLOR_BGR2RGBA,
         n => return Err(format!("cannot display an image with {n} channels")),
     };
-    let mut rgb = Mat::default();
-    imgproc::cvt_color_def(image, &mut rgb, code)
-        .map_err(|e| format!("conversion to RGB failed: {e}"))?;
-    let size = [rgb.cols() as usize, rgb.rows() as usize];
-    let bytes = rgb
-        .data_bytes()
-        .map_err(|e| format!("image is not continuous: {e}"))?;
-    Ok(egui::ColorImage::from_rgb(size, bytes))
+    let (cols, rows) = (image.cols(), image.rows());
+    let size = [cols.max(0) as usize, rows.max(0) as usize];
+    let mut pixels = vec![egui::Color32::BLACK; size[0] * size[1]];
+    if pixels.is_empty() {
+        return Ok(egui::ColorImage::new(size, pixels));
+    }
+    let bytes: &mut [u8] = bytemuck::cast_slice_mut(&mut pixels);
+    let start = bytes.as_ptr();
+    let mut rgba = Mat::new_rows_cols_with_bytes_mut::<opencv::core::Vec4b>(rows, cols, bytes)
+        .map_err(|e| format!("display buffer: {e}"))?;
+    imgproc::cvt_color_def(image, &mut rgba, code)
+        .map_err(|e| format!("conversion to RGBA failed: {e}"))?;
+    if !std::ptr::eq(rgba.data(), start) {
+        return Err("conversion to RGBA wrote outside the display buffer".into());
+    }
+    drop(rgba);
+    Ok(egui::ColorImage::new(size, pixels))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use opencv::core::{CV_8UC1, CV_8UC3, Scalar};
+
+    #[test]
+    fn one_conversion_gives_opaque_rgba_from_bgr_and_gray() {
+        let bgr =
+            Mat::new_rows_cols_with_default(3, 5, CV_8UC3, Scalar::new(10.0, 20.0, 30.0, 0.0))
+                .unwrap();
+        let image = mat_to_color_image(&bgr).unwrap();
+        assert_eq!(image.size, [5, 3]);
+        assert!(
+            image
+                .pixels
+                .iter()
+                .all(|p| p.to_array() == [30, 20, 10, 255])
+        );
+        let gray = Mat::new_rows_cols_with_default(2, 2, CV_8UC1, Scalar::all(7.0)).unwrap();
+        let image = mat_to_color_image(&gray).unwrap();
+        assert!(image.pixels.iter().all(|p| p.to_array() == [7, 7, 7, 255]));
+        let empty = mat_to_color_image(&Mat::default()).unwrap();
+        assert_eq!(empty.size, [0, 0]);
+    }
 }

@@ -147,7 +147,7 @@ pub fn illumination_word(i: Illumination) -> &'static str {
 }
 
 /// Write `frames` as `frame-NNN.<extension>` (png or jpg) in `dir` with a `truth.jsonl` beside
-/// them, one [`TruthRecord`] per line.
+/// them, one [`TruthRecord`] per line, and the same truth as a `labels.jsonl`.
 pub fn write_frames(
     frames: &[LabelledFrame],
     camera: &CameraModel,
@@ -157,6 +157,7 @@ pub fn write_frames(
     use std::io::Write;
     std::fs::create_dir_all(dir)?;
     let mut truth = std::io::BufWriter::new(std::fs::File::create(dir.join("truth.jsonl"))?);
+    let mut labels = std::io::BufWriter::new(std::fs::File::create(dir.join("labels.jsonl"))?);
     for (i, frame) in frames.iter().enumerate() {
         let file = format!("frame-{i:03}.{extension}");
         let path = dir.join(&file);
@@ -184,6 +185,25 @@ pub fn write_frames(
             "{}",
             serde_json::to_string(&record).map_err(std::io::Error::other)?
         )?;
+        writeln!(labels, "{}", label_line(&record.file, frame))?;
     }
+    labels.flush()?;
     truth.flush()
+}
+
+/// The frame's truth as a line of a labels file (`assets/real-labels/README.md`), so
+/// `replay --labels` scores simulated folders as it scores hand-labelled ones.
+fn label_line(file: &str, frame: &LabelledFrame) -> serde_json::Value {
+    match (&frame.truth, &frame.dead) {
+        (Some(t), _) => serde_json::json!({
+            "file": file,
+            "yolk": {"center_px": t.yolk_center_px, "radius_px": t.yolk_radius_px},
+        }),
+        (None, Some(_)) => serde_json::json!({"file": file, "yolk": null, "reason": "dead embryo"}),
+        (None, None) => serde_json::json!({
+            "file": file,
+            "yolk": null,
+            "reason": "no specimen with its yolk in the frame",
+        }),
+    }
 }

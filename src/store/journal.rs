@@ -166,7 +166,8 @@ impl Journal {
                     .conn
                     .busy_timeout(std::time::Duration::from_secs(5))?;
                 journal.conn.execute_batch(SCHEMA)?;
-                journal.conn.execute_batch(super::audit::AUDIT_SCHEMA)
+                journal.conn.execute_batch(super::audit::AUDIT_SCHEMA)?;
+                journal.conn.execute_batch(super::imd_trials::IMD_SCHEMA)
             });
         journal.check("create the schema", setup)?;
         journal.add_missing_columns()?;

@@ -9,6 +9,7 @@
 //! | [`attempts`] | one row per groove: intent before the puncture, outcome after |
 //! | [`audit`] | the audit trail: who changed what, when, old and new value; its CSV |
 //! | [`audit_cli`] | `microinject audit`: the trail printed or exported as CSV |
+//! | [`imd_trials`] | one row per one-click IMD run and per phase it went through |
 //! | [`taught`] | injection point B taught per rig and objective |
 //! | [`export`] | CSV of a run's attempts and its Table 3 rows |
 
@@ -16,10 +17,12 @@ pub mod attempts;
 pub mod audit;
 pub mod audit_cli;
 pub mod export;
+pub mod imd_trials;
 pub mod journal;
 pub mod taught;
 
 pub use attempts::{Attempt, Completion, Outcome};
 pub use audit::{AuditEvent, AuditKind, AuditRow};
+pub use imd_trials::{TrialId, TrialOutcome, TrialRow};
 pub use journal::{Journal, JournalError, NewRun, RunId, RunInfo};
 pub use taught::{TaughtBy, TaughtPoint};

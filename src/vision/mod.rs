@@ -8,12 +8,14 @@
 //! - [`holder_edge`]: the sample holder's rim in the stereoscope image, seed 000 III-C.
 //! - [`needle_tip`]: the injection needle's tip and its first touch of the agarose.
 //! - [`contact`]: the pipette touching the gel, by frame difference (seed 000 III-D).
+//! - [`gel`]: the agarose gel in the holder's cavity, seed 000 III-D.
 //! - [`pipette_tip`]: the glass pipette's tip in the stereoscope image, seed 000 III-D.
 //! - [`error`]: [`VisionError`], the one error type of the vision pipelines.
 
 pub mod contact;
 pub mod error;
 pub mod focus;
+pub mod gel;
 pub mod holder;
 pub mod holder_edge;
 pub mod needle_tip;

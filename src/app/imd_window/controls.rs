@@ -1,23 +1,47 @@
-//! The IMD window's buttons (each queues a task on the IMD rig's board; Stop is always there)
+//! The IMD window's buttons (each queues a task on the IMD rig's board, the one-click run
+//! first; Stop is always there)
 //! and its status line and log.
 
 use super::{Command, ImdWindow, METHODS, TaskState};
-use crate::runtime::imd::ImdTask;
+use crate::runtime::imd::{ImdRunRequest, ImdTask};
 use crate::tasks::LogLevel;
 use crate::workflow::imd::autofocus::AutofocusSettings;
 use crate::workflow::imd::stage_alignment::AlignmentSettings;
 use egui::{Color32, DragValue, Ui};
+use std::path::Path;
 
 impl ImdWindow {
-    pub(super) fn buttons_ui(&mut self, ui: &mut Ui, logged_in: bool, commands: &mut Vec<Command>) {
+    pub(super) fn buttons_ui(
+        &mut self,
+        ui: &mut Ui,
+        operator: Option<&str>,
+        journal_path: &Path,
+        commands: &mut Vec<Command>,
+    ) {
         let ready = self.rig.is_some();
-        let moves = ready && logged_in;
+        let moves = ready && operator.is_some();
         let why = if ready {
             "Log in first: this moves the stage."
         } else {
             "The IMD rig is not running."
         };
         ui.horizontal_wrapped(|ui| {
+            let run = ui.add_enabled(moves, egui::Button::new("IMD injection run"));
+            if run
+                .on_hover_text(
+                    "One click: stage alignment, autofocus, centering, pipette alignment, \
+                     contact, injection, retract (seed 000 Fig. 1); recorded in the journal.",
+                )
+                .on_disabled_hover_text(why)
+                .clicked()
+                && let Some(operator) = operator
+            {
+                commands.push(Command::Submit(ImdTask::Run(ImdRunRequest {
+                    operator: operator.to_string(),
+                    journal_path: journal_path.to_path_buf(),
+                })));
+            }
+            ui.separator();
             let align = ui.add_enabled(moves, egui::Button::new("Stage alignment"));
             if align
                 .on_hover_text("Coarse positioning from the context cameras (seed 000 III-A).")

@@ -27,6 +27,12 @@ impl ImdWindow {
                             self.alignment = None;
                             self.centred = None;
                         }
+                        TaskKind::Run => {
+                            self.run.start();
+                            self.focus.clear();
+                            self.alignment = None;
+                            self.centred = None;
+                        }
                         TaskKind::RefreshViews | TaskKind::Trajectory => {}
                     }
                 }
@@ -100,6 +106,12 @@ impl ImdWindow {
             }
             ImdEvent::Focused(outcome) => self.focus.set_best(outcome.best_z_um),
             ImdEvent::Trajectory(record, scores) => self.trajectory.set(&record, scores),
+            ImdEvent::RunPhase(phase) => self.run.enter(phase),
+            ImdEvent::RunPhaseDone(phase, rig_s) => self.run.ended(phase, rig_s),
+            ImdEvent::RunDone(summary) => {
+                self.push_log(LogLevel::Info, summary.to_string());
+                self.run.done(summary);
+            }
         }
     }
 

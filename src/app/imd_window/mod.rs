@@ -1,7 +1,7 @@
 //! The IMD workflow window (seed 000 Fig. 1, issue 6 item 7): the three context views and the
 //! stereoscope with marker overlays, the fused stage estimate, the alignment outcome (III-A), the
-//! live focus curve (III-B), the trajectory experiment (IV-A, Fig. 6), and the buttons that queue
-//! those tasks on the IMD rig's board. The rig starts when the window is first opened; the window
+//! live focus curve (III-B), the trajectory experiment (IV-A, Fig. 6), the one-click IMD run's
+//! phases (Table I), and the buttons that queue those tasks on the IMD rig's board. The rig starts when the window is first opened; the window
 //! drains its events every frame and never waits on it.
 
 use super::imd_plots::{FocusCurve, LastPnp, TrajectoryPlot, alignment_ui, estimate_ui};
@@ -14,13 +14,16 @@ use crate::workflow::imd::fine_alignment::FineAlignmentOutcome;
 use crate::workflow::imd::stage_alignment::AlignmentOutcome;
 use egui::Ui;
 use std::collections::VecDeque;
+use std::path::Path;
 use std::sync::Arc;
 use std::time::Duration;
 
 mod controls;
 mod events;
+mod run;
 
 use controls::level_colour;
+pub use run::RunProgress;
 
 /// The window's title (the top bar's button is "IMD workflow").
 pub const TITLE: &str = "IMD workflow (seed 000 Fig. 1)";
@@ -45,6 +48,8 @@ pub enum TaskKind {
     RefreshViews,
     /// The trajectory experiment (IV-A).
     Trajectory,
+    /// The one-click IMD run.
+    Run,
 }
 
 impl From<&ImdTask> for TaskKind {
@@ -54,6 +59,7 @@ impl From<&ImdTask> for TaskKind {
             ImdTask::Autofocus(_) => TaskKind::Autofocus,
             ImdTask::RefreshViews => TaskKind::RefreshViews,
             ImdTask::Trajectory { .. } => TaskKind::Trajectory,
+            ImdTask::Run(_) => TaskKind::Run,
         }
     }
 }
@@ -109,6 +115,7 @@ pub struct ImdWindow {
     centred: Option<FineAlignmentOutcome>,
     focus: FocusCurve,
     trajectory: TrajectoryPlot,
+    run: RunProgress,
     method: FocusMethod,
     steps: u32,
     tasks: VecDeque<TaskStatus>,
@@ -130,6 +137,7 @@ impl Default for ImdWindow {
             centred: None,
             focus: FocusCurve::default(),
             trajectory: TrajectoryPlot::default(),
+            run: RunProgress::default(),
             method: AutofocusSettings::default().method,
             steps: 1000,
             tasks: VecDeque::new(),
@@ -184,6 +192,11 @@ impl ImdWindow {
         &self.trajectory
     }
 
+    /// The one-click run's phases and its last result.
+    pub fn run(&self) -> &RunProgress {
+        &self.run
+    }
+
     /// The tasks submitted, oldest first (the newest few are kept).
     pub fn tasks(&self) -> impl Iterator<Item = &TaskStatus> {
         self.tasks.iter()
@@ -202,8 +215,9 @@ impl ImdWindow {
     }
 
     /// Drain the rig's events, then draw the window when open. Starts the rig on first open.
-    /// `logged_in` enables the tasks that move the stage.
-    pub fn ui(&mut self, ctx: &egui::Context, logged_in: bool) {
+    /// `operator` (who is logged in) enables the tasks that move the stage; a run's trial goes
+    /// into the journal at `journal_path`.
+    pub fn ui(&mut self, ctx: &egui::Context, operator: Option<&str>, journal_path: &Path) {
         if self.open && self.rig.is_none() && self.starting.is_none() && self.start_error.is_none()
         {
             self.start_rig(ctx);
@@ -218,7 +232,9 @@ impl ImdWindow {
         egui::Window::new(TITLE)
             .open(&mut open)
             .default_size([1480.0, 900.0])
-            .show(ctx, |ui| self.contents_ui(ui, logged_in, &mut commands));
+            .show(ctx, |ui| {
+                self.contents_ui(ui, operator, journal_path, &mut commands);
+            });
         self.open = open;
         for command in commands {
             self.execute(command);
@@ -312,9 +328,16 @@ impl ImdWindow {
         }
     }
 
-    fn contents_ui(&mut self, ui: &mut Ui, logged_in: bool, commands: &mut Vec<Command>) {
-        self.buttons_ui(ui, logged_in, commands);
+    fn contents_ui(
+        &mut self,
+        ui: &mut Ui,
+        operator: Option<&str>,
+        journal_path: &Path,
+        commands: &mut Vec<Command>,
+    ) {
+        self.buttons_ui(ui, operator, journal_path, commands);
         self.status_ui(ui);
+        self.run.ui(ui);
         ui.separator();
         let left_w = (ui.available_width() * 0.55).max(320.0);
         let Self {

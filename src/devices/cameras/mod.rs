@@ -3,9 +3,11 @@
 //!
 //! | module | what |
 //! |---|---|
+//! | [`aravis`] | GenICam (GigE Vision, USB3 Vision) cameras through Aravis 0.8 |
 //! | [`opencv`] | OpenCV videoio: V4L2 device by index or path, or a video file |
 //! | [`folder`] | an image folder played as a stream at a given fps |
 
+pub mod aravis;
 pub mod folder;
 pub mod opencv;
 

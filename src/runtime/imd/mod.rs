@@ -1,8 +1,8 @@
 //! The IMD rig behind the UI's IMD window (seed 000 Fig. 1): a task board whose worker owns the
-//! simulated IMD rig and runs Stage alignment and Autofocus as queued tasks that obey Stop. The
-//! worker sends what the window draws: context frames with their marker overlays (downscaled,
-//! at most a few per second per camera), the fused stage estimate, stereoscope frames and each
-//! focus sample S(z).
+//! simulated IMD rig and runs Stage alignment, Autofocus and the one-click IMD run as queued
+//! tasks that obey Stop. The worker sends what the window draws: context frames with their
+//! marker overlays (downscaled, at most a few per second per camera), the fused stage
+//! estimate, stereoscope frames, each focus sample S(z), and the run's phases.
 
 use crate::devices::context_cameras::{ContextCameras, ContextFrame};
 use crate::devices::{Camera, DeviceError};
@@ -18,6 +18,7 @@ use crate::workflow::imd::fine_alignment::{
     FineAlignmentError, FineAlignmentOutcome, StageAlignmentError, StageAlignmentSettings,
     align_and_centre,
 };
+use crate::workflow::imd::run::ImdPhase;
 use crate::workflow::imd::stage_alignment::{AlignmentError, AlignmentOutcome, AlignmentSettings};
 use crate::workflow::imd::trajectory::{TrajectoryError, TrajectoryRecord};
 use crate::workflow::imd::trajectory_stats::{TrajectoryScores, score_trajectory};
@@ -25,8 +26,10 @@ use crossbeam_channel::Receiver;
 use opencv::core::Mat;
 use std::sync::{Arc, Mutex};
 
+mod run;
 mod shown;
 
+pub use run::{ImdRunRequest, ImdRunSummary};
 pub use shown::MarkerOverlay;
 use shown::{Shown, send_stereo_image};
 
@@ -45,6 +48,9 @@ pub enum ImdTask {
         /// Steps of 0.924 µm per axis.
         steps: u32,
     },
+    /// The one-click IMD run: stage alignment → autofocus → centering → pipette alignment →
+    /// contact → injection → retract (seed 000 Fig. 1, Table I).
+    Run(ImdRunRequest),
 }
 
 impl TaskLabel for ImdTask {
@@ -56,6 +62,7 @@ impl TaskLabel for ImdTask {
             ImdTask::Trajectory { steps } => {
                 format!("Trajectory experiment ({steps} steps per axis)")
             }
+            ImdTask::Run(_) => "IMD injection run".into(),
         }
     }
 }
@@ -91,6 +98,12 @@ pub enum ImdEvent {
     Focused(AutofocusOutcome),
     /// The trajectory experiment ended: its recording and both pipelines' scores.
     Trajectory(Arc<TrajectoryRecord>, TrajectoryScores),
+    /// The one-click run entered a phase.
+    RunPhase(ImdPhase),
+    /// A phase of the one-click run ended well after this many seconds of rig time.
+    RunPhaseDone(ImdPhase, f64),
+    /// The one-click run completed.
+    RunDone(ImdRunSummary),
 }
 
 /// Longest wait in Refresh views for a camera's pose (so its markers get axes), s of rig time.
@@ -130,7 +143,7 @@ impl ImdRigHandle {
     }
 }
 
-fn device_error(e: DeviceError) -> TaskError {
+pub(super) fn device_error(e: DeviceError) -> TaskError {
     match e {
         DeviceError::Cancelled { .. } => TaskError::Cancelled,
         other => TaskError::failed(other),
@@ -211,6 +224,7 @@ fn run_task(
             ctx.send(ImdEvent::Trajectory(Arc::new(record), scores));
             Ok(())
         }
+        ImdTask::Run(request) => run::run(rig, request, ctx),
         ImdTask::RefreshViews => {
             let pose_rig = rig.context.pose_rig().clone();
             let mut pipeline = PosePipeline::new(pose_rig.clone(), Default::default())

@@ -195,23 +195,23 @@ pub(crate) fn positive(
     }
 }
 
-/// Test helpers shared by the sim devices' tests.
-#[cfg(test)]
-pub(crate) mod testing {
+/// Test helpers shared by the sim devices' tests and the integration tests.
+pub mod testing {
     use crate::devices::{Clock, VirtualClock};
     use crate::tasks::StopSignal;
     use std::time::Duration;
 
     /// A virtual clock that raises Stop once rig time reaches `at`, as an operator pressing Stop
     /// mid-operation would, but deterministically.
-    pub(crate) struct StopAt {
+    pub struct StopAt {
         inner: VirtualClock,
         stop: StopSignal,
         at: Duration,
     }
 
     impl StopAt {
-        pub(crate) fn new(stop: &StopSignal, at: Duration) -> Self {
+        /// Virtual time from 0 that raises `stop` once it reaches `at`.
+        pub fn new(stop: &StopSignal, at: Duration) -> Self {
             Self {
                 inner: VirtualClock::default(),
                 stop: stop.clone(),

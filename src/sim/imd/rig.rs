@@ -11,6 +11,7 @@ use super::stereoscope::{SampleHolder, StereoExtras, StereoscopeModel, render_st
 use super::world::{ImdStageConfig, ImdWorld};
 use crate::devices::clock::{Clock, RealClock, VirtualClock};
 use crate::devices::{Camera, DeviceError, Frame};
+use crate::workflow::imd::run::ImdDevices;
 use std::sync::Arc;
 
 const STEREOSCOPE: &str = "stereoscope camera (simulated)";
@@ -62,9 +63,12 @@ impl Camera for SimStereoscopeCamera {
     }
 
     fn grab(&mut self) -> Result<Frame, DeviceError> {
-        let now_s = self.world.clock().now().as_secs_f64();
-        let next_s = ((now_s * STEREOSCOPE_FPS).floor() + 1.0) / STEREOSCOPE_FPS;
-        let until = std::time::Duration::from_secs_f64(next_s);
+        // The next frame tick strictly after now: a time a hair below a tick (995/15 s is not
+        // exact in nanoseconds) counts as that tick, so the clock always moves on a frame.
+        let before = self.world.clock().now();
+        let tick = (before.as_secs_f64() * STEREOSCOPE_FPS + 1e-6).floor() + 1.0;
+        let until = std::time::Duration::from_secs_f64(tick / STEREOSCOPE_FPS)
+            .max(before + std::time::Duration::from_micros(1));
         self.world.wait_until(until, &crate::tasks::Cancel::never());
         let now = self.world.clock().now();
         let centre = self.world.stage_origin_mm_at(now);
@@ -111,6 +115,18 @@ pub struct SimImdRig {
 }
 
 impl SimImdRig {
+    /// Its devices in the roles the one-click run drives (seed 000 Fig. 1), on its world's clock.
+    pub fn imd_devices(&mut self) -> ImdDevices<'_> {
+        ImdDevices {
+            clock: self.world.clock().as_ref(),
+            stage: &mut self.stage,
+            context: &mut self.context,
+            stereoscope: &mut self.stereoscope,
+            pipette: &mut self.injector_manipulator,
+            injector: &mut self.injector,
+        }
+    }
+
     /// A rig on `clock` with the given table and stage.
     pub fn new(
         clock: Arc<dyn Clock>,

@@ -6,15 +6,18 @@
 //! | module | what |
 //! |---|---|
 //! | [`faults`] | the faults (drop a byte, garble, go silent, unplug, …) and their triggers |
+//! | [`fault_spec`] | faults asked for in words, by `sim-devices --fault` or on its standard input |
 //! | [`terminal`] | the pseudo-terminal |
 //! | [`mpc200`] | Sutter MPC-200 simulator |
 //! | [`bbd103`] | Thorlabs BBD103 simulator |
 
 pub mod bbd103;
+pub mod fault_spec;
 pub mod faults;
 pub mod mpc200;
 pub mod terminal;
 
+pub use fault_spec::{FaultAction, FaultRequest, SimController};
 pub use faults::{Fault, Trigger};
 
 use crate::devices::{Clock, RealClock};
@@ -206,6 +209,18 @@ impl SimDevices {
         })
     }
 
+    /// Carry out one fault request on the simulator it names.
+    pub fn apply(&self, request: &FaultRequest) {
+        let device = match request.controller {
+            SimController::Mpc200 => &self.mpc200,
+            SimController::Bbd103 => &self.bbd103,
+        };
+        match &request.action {
+            FaultAction::Inject(fault, trigger) => device.inject_when(fault.clone(), *trigger),
+            FaultAction::Recover => device.recover(),
+        }
+    }
+
     /// Link `dir/mpc200` and `dir/bbd103` to the ptys (the ports `layouts/rig-sim-pty.toml`
     /// names under /tmp/microinject-sim), replacing old links.
     pub fn link_into(&self, dir: &Path) -> std::io::Result<()> {
@@ -220,15 +235,34 @@ impl SimDevices {
 }
 
 /// `microinject sim-devices`: start both simulators, print `NAME PATH` per simulator, link
-/// `link_dir/mpc200` and `link_dir/bbd103` to the ptys when given, then serve until killed.
-pub fn run_sim_devices(link_dir: Option<&Path>) -> anyhow::Result<()> {
-    let devices = SimDevices::start(SimRigConfig::default())?;
+/// `link_dir/mpc200` and `link_dir/bbd103` to the ptys when given, queue `faults`, then serve
+/// until killed, taking one more fault request per line of standard input ([`fault_spec`]).
+pub fn run_sim_devices(link_dir: Option<&Path>, faults: &[FaultRequest]) -> anyhow::Result<()> {
+    let devices = Arc::new(SimDevices::start(SimRigConfig::default())?);
     if let Some(dir) = link_dir {
         devices.link_into(dir)?;
+    }
+    for request in faults {
+        devices.apply(request);
     }
     for d in [&devices.mpc200, &devices.bbd103] {
         println!("{} {}", d.name(), d.path().display());
     }
+    let from_stdin = Arc::clone(&devices);
+    std::thread::spawn(move || {
+        for line in std::io::stdin().lines().map_while(Result::ok) {
+            if line.trim().is_empty() {
+                continue;
+            }
+            match fault_spec::parse_fault_request(&line) {
+                Ok(request) => {
+                    from_stdin.apply(&request);
+                    println!("ok {}", line.trim());
+                }
+                Err(e) => eprintln!("sim-devices: {e}"),
+            }
+        }
+    });
     while devices.mpc200.is_serving() && devices.bbd103.is_serving() {
         std::thread::sleep(Duration::from_millis(200));
     }

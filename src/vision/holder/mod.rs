@@ -36,7 +36,7 @@ use opencv::core::Mat;
 
 pub use centre::{HolderCentre, OrthogonalLine, locate_centre};
 pub use markers::{FoundMarker, MarkerTemplate, find_markers};
-pub use stitch::{Mosaic, PairResidual, Tile, stitch_tiles};
+pub use stitch::{Mosaic, PairResidual, Tile, TilePlacement, stitch_tiles};
 
 const OP: &str = "holder centre (seed 000 III-C)";
 

@@ -59,6 +59,20 @@ pub struct Mosaic {
     pub um_per_px: f64,
     /// Each consecutive pair's registration, in scan order.
     pub pairs: Vec<PairResidual>,
+    /// Where each tile was commanded and where the registration put it, in scan order.
+    pub placements: Vec<TilePlacement>,
+}
+
+/// One tile's place in the mosaic (eq. 6): the commanded centre and the registered one, both in
+/// the stage frame; their difference is what the stage really did against what it was told.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct TilePlacement {
+    /// The tile (row, col).
+    pub at: [usize; 2],
+    /// Its commanded image centre, mm.
+    pub commanded_mm: [f64; 2],
+    /// Its image centre after registration and chaining, mm.
+    pub registered_mm: [f64; 2],
 }
 
 impl Mosaic {
@@ -165,12 +179,22 @@ pub fn stitch_tiles(
         .map(|c| [c[0] - lo[0], c[1] - lo[1]])
         .collect();
     let (image, valid) = blend(&shrunk, &placed, canvas)?;
+    let placements = order
+        .iter()
+        .zip(&chain)
+        .map(|(t, p)| TilePlacement {
+            at: [t.row, t.col],
+            commanded_mm: t.center_mm,
+            registered_mm: [0, 1].map(|i| (p[i] + anchor[i]) / px_per_mm),
+        })
+        .collect();
     Ok(Mosaic {
         image,
         valid,
         origin_mm: [lo[0] / px_per_mm, lo[1] / px_per_mm],
         um_per_px: params.analysis_um_per_px,
         pairs,
+        placements,
     })
 }
 

@@ -55,14 +55,24 @@ impl TipLocator for GlassTipLocator {
 
     fn locate(&mut self, image: &Mat) -> Result<Option<TipSighting>, VisionError> {
         let gray = gray_f32(image)?;
-        let Some(coarse) = coarse_tip(&gray, &self.params)? else {
-            return Ok(None);
-        };
-        refine(&gray, &self.params, &coarse)
+        locate_in(&gray, &self.params, None)
     }
 }
 
-fn gray_f32(image: &Mat) -> Result<Mat, VisionError> {
+/// The tip in `gray`, the glass's darkness taken against the local median, or from `dark`
+/// (full resolution, the same scale everywhere) when given.
+pub(super) fn locate_in(
+    gray: &Mat,
+    params: &GlassTipParams,
+    dark: Option<&Mat>,
+) -> Result<Option<TipSighting>, VisionError> {
+    let Some(coarse) = coarse_tip(gray, params, dark)? else {
+        return Ok(None);
+    };
+    refine(gray, params, &coarse, dark)
+}
+
+pub(super) fn gray_f32(image: &Mat) -> Result<Mat, VisionError> {
     if image.empty() || image.rows() < 32 || image.cols() < 32 {
         return Err(VisionError::InvalidImage {
             op: OP,
@@ -151,11 +161,26 @@ fn region_shape(pixels: Vec<[f64; 2]>, weight: f64) -> Region {
     }
 }
 
-fn coarse_tip(gray: &Mat, params: &GlassTipParams) -> Result<Option<Coarse>, VisionError> {
+fn coarse_tip(
+    gray: &Mat,
+    params: &GlassTipParams,
+    dark: Option<&Mat>,
+) -> Result<Option<Coarse>, VisionError> {
     let mut half = Mat::default();
     let size = Size::new(gray.cols() / 2, gray.rows() / 2);
-    imgproc::resize(gray, &mut half, size, 0.0, 0.0, imgproc::INTER_AREA).op(OP)?;
-    let bh = darkness(&half, params.kernel_px / 2)?;
+    imgproc::resize(
+        dark.unwrap_or(gray),
+        &mut half,
+        size,
+        0.0,
+        0.0,
+        imgproc::INTER_AREA,
+    )
+    .op(OP)?;
+    let bh = match dark {
+        Some(_) => half,
+        None => darkness(&half, params.kernel_px / 2)?,
+    };
     let mut smooth = Mat::default();
     imgproc::gaussian_blur_def(&bh, &mut smooth, Size::new(0, 0), 2.0).op(OP)?;
     let threshold = robust_threshold(&smooth, params.threshold_sigmas)?;
@@ -283,6 +308,7 @@ fn refine(
     gray: &Mat,
     params: &GlassTipParams,
     coarse: &Coarse,
+    dark: Option<&Mat>,
 ) -> Result<Option<TipSighting>, VisionError> {
     let band = (2.5 * coarse.half_width + 6.0).clamp(8.0, 60.0);
     let reach = INWARD_PX.max(OUTWARD_PX) + band + 4.0;
@@ -298,8 +324,10 @@ fn refine(
     if roi.width < 16 || roi.height < 16 {
         return Ok(None);
     }
-    let part = gray.roi(roi).op(OP)?.try_clone().op(OP)?;
-    let bh = darkness(&part, params.kernel_px)?;
+    let bh = match dark {
+        Some(d) => d.roi(roi).op(OP)?.try_clone().op(OP)?,
+        None => darkness(&gray.roi(roi).op(OP)?.try_clone().op(OP)?, params.kernel_px)?,
+    };
     let origin = [f64::from(roi.x), f64::from(roi.y)];
     let at = |p: [f64; 2]| sample(&bh, p[0] - origin[0], p[1] - origin[1]);
     let (mut d, mut tip) = (coarse.axis, coarse.tip);

@@ -7,8 +7,11 @@
 //! [`GlassTipLocator`] (`glass`: the glass as a thin dark structure, its axis, and its end
 //! fitted to a blurred tapered bar, so the estimate holds from focused to well defocused
 //! views); [`TipStabiliser`] (`stabilise`) keeps the sightings of about a second and rejects
-//! outliers. A learned detector would be another [`TipLocator`].
+//! outliers. [`BackgroundTipLocator`] (`background`) runs the same steps on the darkening
+//! against a frame of the scene without the pipette, which the workflow takes before the
+//! pipette enters the view. A learned detector would be another [`TipLocator`].
 
+mod background;
 mod glass;
 mod profile;
 mod stabilise;
@@ -16,6 +19,7 @@ mod stabilise;
 #[cfg(test)]
 mod tests;
 
+pub use background::BackgroundTipLocator;
 pub use glass::{GlassTipLocator, GlassTipParams};
 pub use stabilise::{StableTip, TipStabiliser};
 

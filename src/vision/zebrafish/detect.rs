@@ -15,6 +15,7 @@ use super::params::YolkParams;
 use super::regions::{Region, particle_analysis};
 use super::render::{histogram_plot, result_overlay};
 use super::rim_choice::RimInputs;
+use super::step_clock::{StepClock, StepTimes};
 use super::target::{Choice, Outcome, choose_target};
 use super::threshold::{ThresholdMode, binarize, choose_threshold, clamp_to_noise};
 use super::walls::{WallRules, reject_walls};
@@ -61,6 +62,8 @@ pub struct YolkDetection {
     pub candidates: Vec<Candidate>,
     /// Step images; `None` from [`detect_yolk_fast`].
     pub steps: Option<StepImages>,
+    /// How long each step took on this frame.
+    pub times: StepTimes,
 }
 
 /// Finds the yolk (larva) or embryo centre and renders every step image (seed 001 Fig. 1a).
@@ -79,9 +82,10 @@ fn run(frame: &Mat, p: &YolkParams, render: bool) -> Result<YolkDetection, Visio
     let op = "yolk detection";
     p.validate()
         .map_err(|reason| VisionError::InvalidParams { op, reason })?;
+    let mut clock = StepClock::start();
     let shrink = p.um_per_px / p.work_um_per_px;
     if shrink >= 1.0 || shrink.is_nan() || frame.cols() < 2 {
-        return run_at_scale(frame, p, render);
+        return run_at_scale(frame, p, render, clock);
     }
     let mut small = Mat::default();
     imgproc::resize(
@@ -96,6 +100,7 @@ fn run(frame: &Mat, p: &YolkParams, render: bool) -> Result<YolkDetection, Visio
         op: "shrink to the working scale",
         source,
     })?;
+    clock.lap("shrink to the working scale");
     let up = f64::from(frame.cols()) / f64::from(small.cols().max(1));
     let working = YolkParams {
         um_per_px: p.um_per_px * up,
@@ -104,7 +109,7 @@ fn run(frame: &Mat, p: &YolkParams, render: bool) -> Result<YolkDetection, Visio
             .map(|c| c.map(|v| (v + 0.5) / up - 0.5)),
         ..p.clone()
     };
-    let mut d = run_at_scale(&small, &working, render)?;
+    let mut d = run_at_scale(&small, &working, render, clock)?;
     d.scale_to_frame(up);
     Ok(d)
 }
@@ -136,9 +141,15 @@ impl YolkDetection {
     }
 }
 
-fn run_at_scale(frame: &Mat, p: &YolkParams, render: bool) -> Result<YolkDetection, VisionError> {
+fn run_at_scale(
+    frame: &Mat,
+    p: &YolkParams,
+    render: bool,
+    mut clock: StepClock,
+) -> Result<YolkDetection, VisionError> {
     let bgr = as_bgr8(frame)?;
     let gray = mean_gray(&bgr)?;
+    clock.lap("mean gray (eq. 1)");
     let px = |um: f64| um / p.um_per_px;
     let window = (px(p.flatten_window_um), px(p.flatten_sigma_um));
     let background = |rule| estimate_background(&gray, window.0, window.1, rule);
@@ -171,6 +182,7 @@ fn run_at_scale(frame: &Mat, p: &YolkParams, render: bool) -> Result<YolkDetecti
     } else {
         (median_contrast(estimated)?, None)
     };
+    clock.lap("polarity and flattening");
     let flattened = p.flatten;
     let hist = contrast.histogram;
     let mut k = choose_threshold(&hist, p.threshold);
@@ -179,7 +191,9 @@ fn run_at_scale(frame: &Mat, p: &YolkParams, render: bool) -> Result<YolkDetecti
         k = clamp_to_noise(k, contrast.noise_sigma, sigmas);
     }
     let binary = binarize(&contrast.image, k)?;
+    clock.lap("threshold (eq. 2-9)");
     let filtered = low_pass_filter(&binary, p.filter_kernel_px)?;
+    clock.lap("low-pass filter (Fig. 1a-v)");
     let walls_removed = if p.reject_walls {
         let rules = WallRules {
             min_length_px: px(p.wall_length_um),
@@ -191,16 +205,20 @@ fn run_at_scale(frame: &Mat, p: &YolkParams, render: bool) -> Result<YolkDetecti
     } else {
         None
     };
+    clock.lap("wall rejection");
     let cleaned = walls_removed.as_ref().unwrap_or(&filtered);
     let (side, times) = (p.dilation_kernel_px, p.dilation_iterations);
     let dilated = excessive_dilation(cleaned, side, times, p.dilation_mode)?;
+    clock.lap("excessive dilation (eq. 10-11)");
     let regions = particle_analysis(&dilated, cleaned)?;
+    clock.lap("particle analysis (Fig. 1a-vii)");
     let yolk = if p.yolk_test {
         let (w, step) = (p.chroma_weight, p.tint_sample_step);
         Some(YolkMapSource::new(&bgr, &contrast.image, w, step)?)
     } else {
         None
     };
+    clock.lap("yolk map tint");
     let Choice {
         outcome,
         candidates,
@@ -215,7 +233,9 @@ fn run_at_scale(frame: &Mat, p: &YolkParams, render: bool) -> Result<YolkDetecti
             foreground: &filtered,
         },
         p,
+        &mut clock,
     )?;
+    clock.lap("yolk test, rim fit and target (Fig. 1a-viii)");
     let steps = if render {
         let roi = match &outcome {
             Outcome::Found {
@@ -238,6 +258,9 @@ fn run_at_scale(frame: &Mat, p: &YolkParams, render: bool) -> Result<YolkDetecti
     } else {
         None
     };
+    if render {
+        clock.lap("step images");
+    }
     Ok(YolkDetection {
         outcome,
         threshold: k,
@@ -245,5 +268,6 @@ fn run_at_scale(frame: &Mat, p: &YolkParams, render: bool) -> Result<YolkDetecti
         regions,
         candidates,
         steps,
+        times: clock.finish(),
     })
 }

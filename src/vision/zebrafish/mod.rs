@@ -18,6 +18,7 @@
 //! | region of interest, target | Fig. 1a-viii | [`target`], [`outcome`] |
 //! | yolk rim score and fit, nearest specimen, opaque / no-edge refusals | robustness | [`rim`], [`rim_choice`] |
 //! | step images | Fig. 1a-iii, 1a-viii | [`render`] |
+//! | time of each step | speed | [`step_clock`] |
 //! | parameters, TOML file | Fig. 3a | [`params`], [`params_file`] |
 
 pub mod background;
@@ -34,6 +35,7 @@ pub mod render;
 pub mod rim;
 pub mod rim_choice;
 pub mod search;
+pub mod step_clock;
 pub mod target;
 pub mod threshold;
 pub mod walls;
@@ -44,8 +46,6 @@ pub mod yolk_map;
 mod figures;
 #[cfg(test)]
 mod scenarios;
-#[cfg(test)]
-mod timing;
 
 pub use detect::{StepImages, YolkDetection, detect_yolk, detect_yolk_fast};
 pub use params::YolkParams;

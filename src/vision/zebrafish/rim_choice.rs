@@ -13,6 +13,7 @@ use super::params::YolkParams;
 use super::regions::Region;
 use super::rim::{RimImage, RimScore};
 use super::search::SearchWindow;
+use super::step_clock::StepClock;
 use super::target::Choice;
 use super::yolk::{SURROUND_RADII, blob_candidates, yolk_contrast};
 use super::yolk_map::YolkMapSource;
@@ -67,6 +68,7 @@ pub fn choose_by_rim(
     inputs: &RimInputs,
     seed_settings: &HoughSettings,
     p: &YolkParams,
+    clock: &mut StepClock,
 ) -> Result<Choice, VisionError> {
     let [r_min, r_max] = p.hough_radius_range_px();
     let shrink = p.circle_search_shrink();
@@ -100,8 +102,10 @@ pub fn choose_by_rim(
         let crop = |w: Rect| inputs.rim_source.roi(w).op(OP)?.try_clone().op(OP);
         let contrast = SearchWindow::new(frame, region.rect(), surround_px, shrink, crop)?;
         let rim = RimImage::new(&contrast.image, sigma_px, inputs.specimen_is_dark)?;
+        clock.lap("rim windows: crop, shrink, gradient");
         let mut found = hough_circles(&contrast.image, contrast.roi, &rim_settings, true)?;
         found.truncate(p.rim_candidates);
+        clock.lap("rim candidates (HoughCircles, low votes)");
         let yolk = match inputs.yolk {
             Some(source) => {
                 let crop = |w| source.map_in(w);
@@ -112,6 +116,7 @@ pub fn choose_by_rim(
             }
             None => None,
         };
+        clock.lap("yolk-map circles and blobs");
         for local in found {
             let frame_circle = contrast.to_frame(local);
             let specimen = disc_fraction(
@@ -130,6 +135,7 @@ pub fn choose_by_rim(
                 local,
             });
         }
+        clock.lap("candidate checks (specimen disc, rim score)");
         let roi = region.rect() & Rect::new(0, 0, frame.width, frame.height);
         windows.push(Window {
             roi: [roi.x, roi.y, roi.width, roi.height],

@@ -9,6 +9,7 @@ use super::params::YolkParams;
 use super::regions::Region;
 use super::rim_choice::{RimInputs, choose_by_rim};
 use super::search::SearchWindow;
+use super::step_clock::StepClock;
 use super::yolk::{SURROUND_RADII, blob_candidates, yolk_contrast};
 use crate::vision::error::{CvContext, VisionError};
 
@@ -46,6 +47,7 @@ pub fn choose_target(
     regions: &[Region],
     inputs: &RimInputs,
     p: &YolkParams,
+    clock: &mut StepClock,
 ) -> Result<Choice, VisionError> {
     const OP: &str = "target choice";
     let (gray, yolk) = (inputs.gray, inputs.yolk);
@@ -85,7 +87,7 @@ pub fn choose_target(
         ],
     };
     if p.rim_fit {
-        let choice = choose_by_rim(&examined, inputs, &settings, p)?;
+        let choice = choose_by_rim(&examined, inputs, &settings, p, clock)?;
         return Ok(match choice.outcome {
             Outcome::NotFound { .. } if examined.is_empty() => {
                 Choice::not_found(region_reason, choice.candidates)

@@ -5,7 +5,7 @@
 //! beyond the seed: the scan's middle is moved `inward_mm` from the rim towards the holder
 //! centre (which way, the rim detector says), so the mosaic holds more markers than the rim.
 
-use crate::devices::{Camera, DeviceError, Manipulator, MoveSpeed};
+use crate::devices::{AxisLimits, Camera, DeviceError, Manipulator, MoveSpeed};
 use crate::tasks::Cancel;
 use crate::vision::VisionError;
 use crate::vision::holder::{HolderCentre, HolderParams, HolderScan, Tile, locate_holder};
@@ -49,6 +49,10 @@ pub struct GridSearchOutcome {
     pub scan: HolderScan,
     /// The stage position when the search began, µm.
     pub start_um: [f64; 3],
+    /// Where the stage stood for each tile (row, col), µm, in scan order.
+    pub tile_stage_um: Vec<([usize; 2], [f64; 3])>,
+    /// Rig time of the first frame (the one the rim was found in), ms.
+    pub started_ms: f64,
     /// Rig time from the first to the last frame, s.
     pub rig_time_s: f64,
 }
@@ -86,6 +90,25 @@ pub fn stage_um_for_view(
     Ok([start_um[0] + delta.x, start_um[1] + delta.y, start_um[2]])
 }
 
+/// Where the stereoscope looks, holder mm from the scan's start, with the stage at `stage_um`:
+/// the inverse of [`stage_um_for_view`].
+pub fn view_for_stage_um(
+    start_um: [f64; 3],
+    table_mm_per_stage_um: [[f64; 2]; 2],
+    stage_um: [f64; 3],
+) -> [f64; 2] {
+    let [[a, b], [c, d]] = table_mm_per_stage_um;
+    let moved = Matrix2::new(a, b, c, d)
+        * Vector2::new(stage_um[0] - start_um[0], stage_um[1] - start_um[1]);
+    [-moved.x, moved.y]
+}
+
+/// `target` with each axis brought inside the stage's soft limits: a tile of a holder near the
+/// end of the stage's travel is taken where the stage can go, at the view that place gives.
+fn within_limits(target: [f64; 3], limits: &[AxisLimits; 3]) -> [f64; 3] {
+    std::array::from_fn(|i| target[i].clamp(limits[i].min_um, limits[i].max_um))
+}
+
 /// The grid search of seed 000 III-C. `on_tile` sees every tile as it is taken (row, col).
 pub fn grid_search(
     stage: &mut dyn Manipulator,
@@ -112,7 +135,8 @@ pub fn grid_search(
     };
     let half = (n as f64 - 1.0) / 2.0;
     let mut tiles = Vec::with_capacity(n * n);
-    let (mut t0, mut t1) = (None, first.timestamp_ms);
+    let mut tile_stage_um = Vec::with_capacity(n * n);
+    let mut last_ms = first.timestamp_ms;
     for row in 0..n {
         for k in 0..n {
             let col = if row % 2 == 0 { k } else { n - 1 - k };
@@ -123,11 +147,17 @@ pub fn grid_search(
                 middle[0] + (col as f64 - half) * step,
                 middle[1] + (row as f64 - half) * step,
             ];
-            let target = stage_um_for_view(start_um, table_mm_per_stage_um, view)?;
+            let wanted = stage_um_for_view(start_um, table_mm_per_stage_um, view)?;
+            let target = within_limits(wanted, &stage.limits_um());
+            let view = if target == wanted {
+                view
+            } else {
+                view_for_stage_um(start_um, table_mm_per_stage_um, target)
+            };
             stage.move_to_um(target, MoveSpeed::Fast, cancel)?;
+            tile_stage_um.push(([row, col], stage.position_um()?));
             let frame = stereoscope.grab()?;
-            t0.get_or_insert(frame.timestamp_ms);
-            t1 = frame.timestamp_ms;
+            last_ms = frame.timestamp_ms;
             on_tile(&frame.image, row, col);
             tiles.push(Tile {
                 image: frame.image,
@@ -141,7 +171,9 @@ pub fn grid_search(
     Ok(GridSearchOutcome {
         scan,
         start_um,
-        rig_time_s: (t1 - t0.unwrap_or(first.timestamp_ms)) / 1e3,
+        tile_stage_um,
+        started_ms: first.timestamp_ms,
+        rig_time_s: (last_ms - first.timestamp_ms) / 1e3,
     })
 }
 

@@ -64,26 +64,70 @@ pub fn inject_and_retract(
     settings: &InjectionSettings,
     cancel: &Cancel,
 ) -> Result<InjectionOutcome, InjectionError> {
-    let (insert, retract) = (settings.insert_um, settings.retract_um);
-    if !(insert >= 0.0 && retract >= 0.0 && insert.is_finite() && retract.is_finite()) {
-        return Err(InjectionError::InvalidSettings {
-            insert_um: insert,
-            retract_um: retract,
-        });
-    }
-    if let Some(s) = settings.injector {
-        injector.set_settings(s)?;
-    }
-    let contact = manipulator.position_um()?;
-    let inside = [contact[0], contact[1], contact[2] - insert];
-    manipulator.move_to_um(inside, MoveSpeed::Fast, cancel)?;
-    let delivered_at_um = manipulator.position_um()?;
-    let volume_nl = injector.inject(cancel)?;
-    let out = [inside[0], inside[1], inside[2] + insert + retract];
-    manipulator.move_to_um(out, MoveSpeed::Fast, cancel)?;
+    let delivered_at_um = insert(manipulator, settings, cancel)?;
+    let volume_nl = fire(injector, settings, cancel)?;
+    let retracted_to_um = withdraw(manipulator, settings, cancel)?;
     Ok(InjectionOutcome {
         delivered_at_um,
         volume_nl,
-        retracted_to_um: manipulator.position_um()?,
+        retracted_to_um,
     })
+}
+
+/// The first step of [`inject_and_retract`]: from the contact point, `insert_um` further down;
+/// where the tip is then, µm.
+pub fn insert(
+    manipulator: &mut dyn Manipulator,
+    settings: &InjectionSettings,
+    cancel: &Cancel,
+) -> Result<[f64; 3], InjectionError> {
+    settings.check()?;
+    let contact = manipulator.position_um()?;
+    let inside = [contact[0], contact[1], contact[2] - settings.insert_um];
+    manipulator.move_to_um(inside, MoveSpeed::Fast, cancel)?;
+    Ok(manipulator.position_um()?)
+}
+
+/// The second step of [`inject_and_retract`]: program the injector if asked and fire it; the
+/// volume it confirmed, nL.
+pub fn fire(
+    injector: &mut dyn Injector,
+    settings: &InjectionSettings,
+    cancel: &Cancel,
+) -> Result<f64, InjectionError> {
+    if let Some(s) = settings.injector {
+        injector.set_settings(s)?;
+    }
+    Ok(injector.inject(cancel)?)
+}
+
+/// The last step of [`inject_and_retract`]: withdraw the pipette by `insert_um + retract_um`
+/// straight up; where it ended, µm.
+pub fn withdraw(
+    manipulator: &mut dyn Manipulator,
+    settings: &InjectionSettings,
+    cancel: &Cancel,
+) -> Result<[f64; 3], InjectionError> {
+    settings.check()?;
+    let at = manipulator.position_um()?;
+    let out = [
+        at[0],
+        at[1],
+        at[2] + settings.insert_um + settings.retract_um,
+    ];
+    manipulator.move_to_um(out, MoveSpeed::Fast, cancel)?;
+    Ok(manipulator.position_um()?)
+}
+
+impl InjectionSettings {
+    fn check(&self) -> Result<(), InjectionError> {
+        let (insert, retract) = (self.insert_um, self.retract_um);
+        if insert >= 0.0 && retract >= 0.0 && insert.is_finite() && retract.is_finite() {
+            return Ok(());
+        }
+        Err(InjectionError::InvalidSettings {
+            insert_um: insert,
+            retract_um: retract,
+        })
+    }
 }

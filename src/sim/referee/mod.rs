@@ -6,6 +6,8 @@
 //! yolk, and the groove should have been skipped like one without a target. Nothing that runs
 //! the rig sees it.
 
+pub mod imd;
+
 use crate::layout::MamLayout;
 use crate::sim::Scene;
 use crate::sim::devices::world::SimWorld;
