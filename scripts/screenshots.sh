@@ -9,5 +9,6 @@ microinject_setup
 export WGPU_BACKEND="${WGPU_BACKEND:-vulkan}"
 export MICROINJECT_SCREENSHOT_DIR="$PWD/screenshots"
 cargo test --test ui --test ui_imd --test replay -- \
-  screenshots_of_the_app refresh_views_shows_every_camera replay_over_the_shipped_samples
+  screenshots_of_the_app refresh_views_shows_every_camera one_click_run_shows_each_phase \
+  replay_over_the_shipped_samples
 git status --short screenshots/

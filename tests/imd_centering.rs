@@ -55,6 +55,7 @@ fn the_holder_centre_ends_within_50_um_of_the_axis_from_random_placements() {
             &CenteringSettings::default(),
             &never,
             &mut |_, _, _| tiles += 1,
+            &mut |_| {},
         )
         .unwrap_or_else(|e| panic!("seed {seed}: centering: {e}"));
         let v = referee.holder([0.0, 0.0]);

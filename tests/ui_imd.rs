@@ -1,6 +1,7 @@
 //! UI tests of the IMD workflow window (issue 6 item 7) on the real app, headless (egui_kittest
 //! on wgpu): Refresh views fills the four views with markers, Stage alignment reaches the macro
-//! tolerance (and writes the README's screenshot), Autofocus draws its curve, Stop cancels. The
+//! tolerance (and writes the README's screenshot), Autofocus draws its curve, Stop cancels, the
+//! one-click run shows its phases and the stitched mosaic. The
 //! IMD rig runs on the wall clock, so the tests step the UI with short sleeps, one at a time.
 
 use egui::accesskit::Role;
@@ -252,4 +253,37 @@ fn stop_cancels_a_running_stage_alignment() {
         |w| ended(w, TaskKind::RefreshViews),
     );
     assert_finished(h.state().imd(), TaskKind::RefreshViews);
+}
+
+#[test]
+fn one_click_run_shows_each_phase_and_the_stitched_mosaic() {
+    let _turn = ONE_AT_A_TIME.lock().unwrap_or_else(|p| p.into_inner());
+    let dir = tempfile::tempdir().unwrap();
+    let mut h = open_imd(dir.path());
+    click(&mut h, "IMD injection run");
+    let took = run_until(
+        &mut h,
+        "the one-click run to end",
+        Duration::from_secs(600),
+        |w| ended(w, TaskKind::Run),
+    );
+    println!("the one-click run took {took:?}");
+    let imd = h.state().imd();
+    assert_finished(imd, TaskKind::Run);
+    let summary = imd.run().last().expect("the completed run is shown");
+    println!("{summary}");
+    let mosaic = imd.mosaic().view().expect("the centering's mosaic is shown");
+    let (registered, pairs) = mosaic.registered();
+    println!(
+        "mosaic {:?} px at {:.0} um/px, {} markers, {registered} of {pairs} pairs registered",
+        mosaic.image.size,
+        mosaic.um_per_px,
+        mosaic.markers.len()
+    );
+    assert_eq!(pairs, 24, "a 5 x 5 scan has 24 consecutive pairs");
+    assert!(mosaic.centre.is_ok(), "{:?}", mosaic.centre);
+    assert_eq!(mosaic.fit.map(|(used, _)| used), Some(summary.markers));
+    assert!(summary.markers >= 3 && mosaic.markers.len() >= summary.markers);
+    h.get_by_label_contains("pairs registered");
+    save(&mut h, "app-imd-run.png");
 }

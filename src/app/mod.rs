@@ -11,6 +11,7 @@ mod execute;
 pub mod function_buttons;
 pub mod help;
 pub mod image_display;
+pub mod imd_mosaic;
 pub mod imd_plots;
 pub mod imd_views;
 pub mod imd_window;

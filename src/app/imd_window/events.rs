@@ -105,6 +105,7 @@ impl ImdWindow {
                 self.centred = Some(outcome);
             }
             ImdEvent::Focused(outcome) => self.focus.set_best(outcome.best_z_um),
+            ImdEvent::Mosaic(view) => self.mosaic.set(view),
             ImdEvent::Trajectory(record, scores) => self.trajectory.set(&record, scores),
             ImdEvent::RunPhase(phase) => self.run.enter(phase),
             ImdEvent::RunPhaseDone(phase, rig_s) => self.run.ended(phase, rig_s),

@@ -1,9 +1,10 @@
 //! The IMD workflow window (seed 000 Fig. 1, issue 6 item 7): the three context views and the
 //! stereoscope with marker overlays, the fused stage estimate, the alignment outcome (III-A), the
-//! live focus curve (III-B), the trajectory experiment (IV-A, Fig. 6), the one-click IMD run's
+//! live focus curve (III-B), the centering's stitched mosaic (III-C), the trajectory experiment (IV-A, Fig. 6), the one-click IMD run's
 //! phases (Table I), and the buttons that queue those tasks on the IMD rig's board. The rig starts when the window is first opened; the window
 //! drains its events every frame and never waits on it.
 
+use super::imd_mosaic::MosaicPanel;
 use super::imd_plots::{FocusCurve, LastPnp, TrajectoryPlot, alignment_ui, estimate_ui};
 use super::imd_views::ImdViews;
 use crate::runtime::imd::{ImdRigHandle, ImdTask};
@@ -113,6 +114,7 @@ pub struct ImdWindow {
     last_pnp: Option<LastPnp>,
     alignment: Option<AlignmentOutcome>,
     centred: Option<FineAlignmentOutcome>,
+    mosaic: MosaicPanel,
     focus: FocusCurve,
     trajectory: TrajectoryPlot,
     run: RunProgress,
@@ -135,6 +137,7 @@ impl Default for ImdWindow {
             last_pnp: None,
             alignment: None,
             centred: None,
+            mosaic: MosaicPanel::default(),
             focus: FocusCurve::default(),
             trajectory: TrajectoryPlot::default(),
             run: RunProgress::default(),
@@ -180,6 +183,11 @@ impl ImdWindow {
     /// The outcome of fine alignment on the holder rim, when it followed the last one.
     pub fn centred(&self) -> Option<&FineAlignmentOutcome> {
         self.centred.as_ref()
+    }
+
+    /// The centering's newest stitched scan.
+    pub fn mosaic(&self) -> &MosaicPanel {
+        &self.mosaic
     }
 
     /// The focus curve of the newest autofocus.
@@ -346,6 +354,7 @@ impl ImdWindow {
             last_pnp,
             alignment,
             centred,
+            mosaic,
             focus,
             trajectory,
             log,
@@ -371,6 +380,9 @@ impl ImdWindow {
                         ui.strong("Stage estimate");
                         estimate_ui(ui, estimate.as_ref(), last_pnp.as_ref(), &names);
                         alignment_ui(ui, alignment.as_ref(), centred.as_ref());
+                        ui.separator();
+                        ui.strong("Holder mosaic (eq. 5–10)");
+                        mosaic.ui(ui, ui.available_width().min(480.0));
                         ui.separator();
                         ui.strong("Focus curve S(z)");
                         focus.ui(ui);

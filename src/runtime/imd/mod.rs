@@ -2,7 +2,8 @@
 //! simulated IMD rig and runs Stage alignment, Autofocus and the one-click IMD run as queued
 //! tasks that obey Stop. The worker sends what the window draws: context frames with their
 //! marker overlays (downscaled, at most a few per second per camera), the fused stage
-//! estimate, stereoscope frames, each focus sample S(z), and the run's phases.
+//! estimate, stereoscope frames, each focus sample S(z), the centering's mosaic, and the run's
+//! phases.
 
 use crate::devices::context_cameras::{ContextCameras, ContextFrame};
 use crate::devices::{Camera, DeviceError};
@@ -26,9 +27,11 @@ use crossbeam_channel::Receiver;
 use opencv::core::Mat;
 use std::sync::{Arc, Mutex};
 
+mod mosaic;
 mod run;
 mod shown;
 
+pub use mosaic::MosaicView;
 pub use run::{ImdRunRequest, ImdRunSummary};
 pub use shown::MarkerOverlay;
 use shown::{Shown, send_stereo_image};
@@ -96,6 +99,8 @@ pub enum ImdEvent {
     Centred(FineAlignmentOutcome),
     /// Autofocus ended.
     Focused(AutofocusOutcome),
+    /// The centering's grid search was stitched (eq. 5–10).
+    Mosaic(Arc<MosaicView>),
     /// The trajectory experiment ended: its recording and both pipelines' scores.
     Trajectory(Arc<TrajectoryRecord>, TrajectoryScores),
     /// The one-click run entered a phase.

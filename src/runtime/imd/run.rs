@@ -2,13 +2,15 @@
 //! [`crate::workflow::imd::run`] over the rig's devices, recorded in the journal named by the
 //! request, with what it sees sent to the window as it goes.
 
+use super::mosaic::MosaicView;
 use super::shown::{Shown, send_stereo_image};
 use super::{ImdEvent, device_error};
 use crate::devices::Camera;
 use crate::devices::context_cameras::{ContextCameras, ContextFrame};
 use crate::sim::imd::rig::SimImdRig;
 use crate::store::{Journal, TrialId};
-use crate::tasks::{StopAware, TaskContext, TaskError};
+use crate::tasks::{LogLevel, StopAware, TaskContext, TaskError};
+use crate::vision::holder::HolderScan;
 use crate::vision::pose::PoseRig;
 use crate::vision::pose::pipeline::FrameReport;
 use crate::workflow::imd::run::{
@@ -16,6 +18,7 @@ use crate::workflow::imd::run::{
 };
 use opencv::core::Mat;
 use std::path::PathBuf;
+use std::sync::Arc;
 
 /// A one-click run as the window asks for it, with the values at press time.
 #[derive(Clone, Debug, PartialEq)]
@@ -85,6 +88,13 @@ impl RunWatch for Relay<'_> {
 
     fn focus_sample(&mut self, z_um: f64, score: f64) {
         self.ctx.send(ImdEvent::FocusSample { z_um, score });
+    }
+
+    fn stitched(&mut self, scan: &HolderScan) {
+        match MosaicView::of(scan) {
+            Ok(view) => self.ctx.send(ImdEvent::Mosaic(Arc::new(view))),
+            Err(e) => self.ctx.log(LogLevel::Warn, format!("the mosaic cannot be shown: {e}")),
+        }
     }
 }
 

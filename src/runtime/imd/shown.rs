@@ -43,7 +43,7 @@ pub(super) fn send_stereo_image(image: &Mat, ctx: &TaskContext<ImdEvent>) {
 }
 
 /// The image scaled to at most [`SHOWN_WIDTH`] wide, and the scale applied.
-fn shrink(image: &Mat) -> Result<(Mat, f64), String> {
+pub(super) fn shrink(image: &Mat) -> Result<(Mat, f64), String> {
     let scale = (f64::from(SHOWN_WIDTH) / f64::from(image.cols().max(1))).min(1.0);
     if scale >= 1.0 {
         return Ok((image.clone(), 1.0));

@@ -9,6 +9,7 @@
 use super::grid_search::{GridSearchError, GridSearchOutcome, GridSearchSettings, grid_search};
 use crate::devices::{Camera, DeviceError, Manipulator, MoveSpeed};
 use crate::tasks::Cancel;
+use crate::vision::holder::HolderScan;
 use nalgebra::{DMatrix, DVector, Matrix2, Vector2};
 use opencv::core::Mat;
 
@@ -85,7 +86,9 @@ pub enum CenteringError {
 }
 
 /// Centre the holder under the stereoscope (seed 000 III-C): grid search, holder centre, and the
-/// move that puts it on the axis. `on_tile` sees every tile as it is taken (row, col).
+/// move that puts it on the axis. `on_tile` sees every tile as it is taken (row, col);
+/// `on_scan` sees the stitched scan (mosaic, pair residuals, markers, centre or why none) before
+/// the centre is used, so a failed centering can be looked at too.
 pub fn centre_holder(
     stage: &mut dyn Manipulator,
     stereoscope: &mut dyn Camera,
@@ -93,6 +96,7 @@ pub fn centre_holder(
     settings: &CenteringSettings,
     cancel: &Cancel,
     on_tile: &mut dyn FnMut(&Mat, usize, usize),
+    on_scan: &mut dyn FnMut(&HolderScan),
 ) -> Result<CenteringOutcome, CenteringError> {
     let search = grid_search(
         stage,
@@ -102,6 +106,7 @@ pub fn centre_holder(
         cancel,
         on_tile,
     )?;
+    on_scan(&search.scan);
     let centre_mm = search.centre().map(|c| c.centre_mm).ok_or_else(|| {
         CenteringError::NoCentre(search.scan.centre.as_ref().unwrap_err().clone())
     })?;

@@ -10,6 +10,7 @@
 //! confirm, `injected` once it did.
 
 use super::autofocus::{AutofocusError, AutofocusOutcome, AutofocusSettings, autofocus};
+use crate::vision::holder::HolderScan;
 use super::centering::{CenteringError, CenteringOutcome, CenteringSettings, centre_holder};
 use super::contact::{ContactError, ContactOutcome, ContactSettings, approach_until_contact};
 use super::fine_alignment::{
@@ -156,6 +157,8 @@ pub trait RunWatch {
     fn stereo_frame(&mut self, _image: &Mat) {}
     /// An autofocus sample.
     fn focus_sample(&mut self, _z_um: f64, _score: f64) {}
+    /// The centering's stitched scan: mosaic, pair residuals, markers and centre (eq. 5–10).
+    fn stitched(&mut self, _scan: &HolderScan) {}
 }
 
 /// A watch that shows nothing (headless runs, the benchmark).
@@ -349,7 +352,7 @@ impl Run<'_, '_> {
         })?;
 
         self.begin(ImdPhase::Centering)?;
-        let watch = &mut *self.watch;
+        let watch = std::cell::RefCell::new(&mut *self.watch);
         let d = &mut *self.d;
         let mapping = alignment.coarse.table_mm_per_stage_um;
         let r = centre_holder(
@@ -358,7 +361,8 @@ impl Run<'_, '_> {
             mapping,
             &s.centering,
             cancel,
-            &mut |m, _, _| watch.stereo_frame(m),
+            &mut |m, _, _| watch.borrow_mut().stereo_frame(m),
+            &mut |scan| watch.borrow_mut().stitched(scan),
         );
         let centering = self.end(ImdPhase::Centering, r, |o| {
             format!(
