@@ -70,7 +70,6 @@ mod tests {
     use super::*;
     use crate::vision::holder::{HolderCentre, Mosaic};
     use opencv::core::{CV_32F, CV_8U, Mat, Scalar};
-    use opencv::prelude::*;
 
     fn scan(cols: i32, centre: Result<HolderCentre, String>) -> HolderScan {
         let image = Mat::new_rows_cols_with_default(cols / 2, cols, CV_32F, Scalar::all(128.0));
