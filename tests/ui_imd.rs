@@ -272,7 +272,10 @@ fn one_click_run_shows_each_phase_and_the_stitched_mosaic() {
     assert_finished(imd, TaskKind::Run);
     let summary = imd.run().last().expect("the completed run is shown");
     println!("{summary}");
-    let mosaic = imd.mosaic().view().expect("the centering's mosaic is shown");
+    let mosaic = imd
+        .mosaic()
+        .view()
+        .expect("the centering's mosaic is shown");
     let (registered, pairs) = mosaic.registered();
     println!(
         "mosaic {:?} px at {:.0} um/px, {} markers, {registered} of {pairs} pairs registered",

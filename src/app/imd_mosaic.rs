@@ -4,7 +4,7 @@
 //! phase-correlation response and the RMS level difference over the overlap).
 
 use crate::runtime::imd::MosaicView;
-use egui::{Color32, FontId, Rect, Stroke, TextureHandle, TextureOptions, Ui, Vec2};
+use egui::{Align, Align2, Color32, FontId, Rect, Stroke, TextureHandle, TextureOptions, Ui, Vec2};
 use std::sync::Arc;
 
 /// Marker ring colour.
@@ -43,7 +43,9 @@ impl MosaicPanel {
             match &mut self.texture {
                 Some(t) => t.set(image, TextureOptions::LINEAR),
                 None => {
-                    let t = ui.ctx().load_texture("imd_mosaic", image, TextureOptions::LINEAR);
+                    let t = ui
+                        .ctx()
+                        .load_texture("imd_mosaic", image, TextureOptions::LINEAR);
                     self.texture = Some(t);
                 }
             }
@@ -80,19 +82,40 @@ fn overlays_ui(ui: &Ui, rect: Rect, scale: f32, view: &MosaicView) {
     for &m in &view.markers {
         painter.circle_stroke(screen(m), 7.0, Stroke::new(1.5, MARKER));
     }
-    if let Ok(c) = view.centre {
-        let c = screen(c);
-        let stroke = Stroke::new(2.0, CENTRE);
+    let Ok(c) = view.centre else {
+        return;
+    };
+    let c = screen(c);
+    let stroke = Stroke::new(2.0, CENTRE);
+    let font = FontId::proportional(12.0);
+    let inner = rect.shrink(16.0);
+    if inner.contains(c) {
         painter.line_segment([c - Vec2::X * 9.0, c + Vec2::X * 9.0], stroke);
         painter.line_segment([c - Vec2::Y * 9.0, c + Vec2::Y * 9.0], stroke);
-        painter.text(
-            c + Vec2::new(10.0, -10.0),
-            egui::Align2::LEFT_BOTTOM,
-            "holder centre",
-            FontId::proportional(12.0),
-            CENTRE,
-        );
+        let at = c + Vec2::new(10.0, -10.0);
+        painter.text(at, Align2::LEFT_BOTTOM, "holder centre", font, CENTRE);
+        return;
     }
+    // The scan lies between the rim and the cavity, so the centre is usually beyond the
+    // mosaic: an arrow at the edge points at it, with how far beyond it lies.
+    let edge = inner.clamp(c);
+    let towards = (c - edge).normalized() * 14.0;
+    painter.arrow(edge - towards, towards, stroke);
+    let beyond_mm = (c - edge).length() / scale * view.um_per_px as f32 / 1000.0;
+    let label = format!("holder centre {beyond_mm:.1} mm beyond");
+    let anchor = Align2([
+        if towards.x > 0.0 {
+            Align::Max
+        } else {
+            Align::Min
+        },
+        if towards.y > 0.0 {
+            Align::Max
+        } else {
+            Align::Min
+        },
+    ]);
+    painter.text(edge - towards * 1.3, anchor, label, font, CENTRE);
 }
 
 /// The pair residuals of eq. 5, one row per consecutive pair.

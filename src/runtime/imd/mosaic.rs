@@ -69,7 +69,7 @@ impl MosaicView {
 mod tests {
     use super::*;
     use crate::vision::holder::{HolderCentre, Mosaic};
-    use opencv::core::{CV_32F, CV_8U, Mat, Scalar};
+    use opencv::core::{CV_8U, CV_32F, Mat, Scalar};
 
     fn scan(cols: i32, centre: Result<HolderCentre, String>) -> HolderScan {
         let image = Mat::new_rows_cols_with_default(cols / 2, cols, CV_32F, Scalar::all(128.0));

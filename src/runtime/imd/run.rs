@@ -93,7 +93,9 @@ impl RunWatch for Relay<'_> {
     fn stitched(&mut self, scan: &HolderScan) {
         match MosaicView::of(scan) {
             Ok(view) => self.ctx.send(ImdEvent::Mosaic(Arc::new(view))),
-            Err(e) => self.ctx.log(LogLevel::Warn, format!("the mosaic cannot be shown: {e}")),
+            Err(e) => self
+                .ctx
+                .log(LogLevel::Warn, format!("the mosaic cannot be shown: {e}")),
         }
     }
 }

@@ -27,6 +27,8 @@ const FIT_STEPS: usize = 21;
 const FIT_KEEP_QUANTILE: f64 = 0.4;
 /// Fit iterations.
 const FIT_ITERATIONS: usize = 3;
+/// The gradient noise is the median of every this-many-th gradient value (speed step).
+const NOISE_SAMPLE_STEP: usize = 7;
 
 /// How well a circle follows a yolk edge.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -93,7 +95,13 @@ impl RimImage {
             Ok(m.data_typed::<f32>().op(OP)?.to_vec())
         };
         let (gx, gy) = (as_vec(sobel(1, 0)?)?, as_vec(sobel(0, 1)?)?);
-        let mut magnitudes: Vec<f32> = gx.iter().map(|v| v.abs()).collect();
+        // Every NOISE_SAMPLE_STEP-th value: the median of a third of a million gradients is
+        // the median of them all to well within its use (a three-σ floor).
+        let mut magnitudes: Vec<f32> = gx
+            .iter()
+            .step_by(NOISE_SAMPLE_STEP)
+            .map(|v| v.abs())
+            .collect();
         let noise = if magnitudes.is_empty() {
             0.0
         } else {

@@ -10,7 +10,6 @@
 //! confirm, `injected` once it did.
 
 use super::autofocus::{AutofocusError, AutofocusOutcome, AutofocusSettings, autofocus};
-use crate::vision::holder::HolderScan;
 use super::centering::{CenteringError, CenteringOutcome, CenteringSettings, centre_holder};
 use super::contact::{ContactError, ContactOutcome, ContactSettings, approach_until_contact};
 use super::fine_alignment::{
@@ -26,6 +25,7 @@ use crate::devices::context_cameras::{ContextCameras, ContextFrame};
 use crate::devices::{Camera, DeviceError, Injector, Manipulator, MoveSpeed};
 use crate::store::{Journal, JournalError, TrialId, TrialOutcome};
 use crate::tasks::{Cancel, StopAware};
+use crate::vision::holder::HolderScan;
 use crate::vision::pose::pipeline::FrameReport;
 use opencv::core::Mat;
 
