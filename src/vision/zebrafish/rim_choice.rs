@@ -14,28 +14,21 @@ use super::rim::{RimImage, RimScore};
 use super::search::SearchWindow;
 use super::step_clock::StepClock;
 use super::target::Choice;
-use super::yolk::{blob_candidates, yolk_contrast};
+use super::yolk::{SURROUND_RADII, blob_candidates, yolk_contrast};
 use super::yolk_map::YolkMapSource;
 use crate::vision::error::{CvContext, VisionError};
 
 const OP: &str = "target choice (yolk rim)";
 
-/// The frame's images at the circle search's scale, made once per frame (speed step, issue 13):
-/// every searched window is a rectangle of them, so overlapping windows share their pixels.
-struct SearchImages {
+/// The images of one examined region's search window.
+struct Window {
+    roi: [i32; 4],
     contrast: SearchWindow,
     rim: RimImage,
     yolk: Option<SearchWindow>,
 }
 
-/// One searched window: a rectangle of [`SearchImages`], and the frame boxes of the regions
-/// merged into it (the examined regions first, the box around the expected centre last).
-struct Window {
-    search: Rect,
-    members: Vec<Rect>,
-}
-
-/// A candidate in search pixels, with its rim score.
+/// A candidate in its window's pixels, with its rim score.
 struct Scored {
     window: usize,
     local: Candidate,
@@ -62,9 +55,8 @@ pub struct RimInputs<'a> {
 /// `expected_window_um` around the expected centre (so a specimen whose chorion touches its
 /// neighbours, which wall rejection removes with them, is still searched), by their yolk rim:
 /// HoughCircles on the contrast image with a low vote threshold (`rim_hough_votes`, the
-/// `rim_candidates` most voted per region searched) plus, with the yolk test, the seed's circles on the
-/// yolk map and the blob candidates. Windows that overlap by half the smaller are searched
-/// once, as their union. A candidate's inner disc must be at least
+/// `rim_candidates` most voted per window) plus, with the yolk test, the seed's circles on the
+/// yolk map and the blob candidates. A candidate's inner disc must be at least
 /// `min_foreground_fraction` specimen (the thresholded binary), and with the yolk test have
 /// `min_yolk_contrast`. The strongest rim wins, unless a
 /// rival specimen (centre farther than the largest yolk radius) scores at least
@@ -86,6 +78,7 @@ pub fn choose_by_rim(
         param2: p.rim_hough_votes,
         ..*seed_settings
     };
+    let surround_px = (SURROUND_RADII * f64::from(r_max)).ceil() as i32 + 2;
     let frame = inputs.rim_source.size().op(OP)?;
     let sigma_px = p.rim_smooth_um / (p.um_per_px * shrink);
     let expected = p.expected_center_px.unwrap_or([
@@ -93,40 +86,38 @@ pub fn choose_by_rim(
         0.5 * f64::from(frame.height - 1),
     ]);
     let half = (0.5 * p.expected_window_um / p.um_per_px).round() as i32;
-    let around_expected = Rect::new(
-        expected[0].round() as i32 - half,
-        expected[1].round() as i32 - half,
-        2 * half + 1,
-        2 * half + 1,
-    );
-    let contrast = SearchWindow::whole(inputs.rim_source, shrink)?;
-    let rim = RimImage::new(&contrast.image, sigma_px, inputs.specimen_is_dark)?;
-    clock.lap("rim windows: crop, shrink, gradient");
-    let yolk = match inputs.yolk {
-        Some(source) => Some(SearchWindow::whole(&source.whole_map()?, shrink)?),
-        None => None,
+    let around_expected = Region {
+        bbox: [
+            expected[0].round() as i32 - half,
+            expected[1].round() as i32 - half,
+            2 * half + 1,
+            2 * half + 1,
+        ],
+        area_px: 0,
+        foreground_px: 0,
     };
-    clock.lap("yolk map at the search scale");
-    let images = SearchImages {
-        contrast,
-        rim,
-        yolk,
-    };
-    let boxes = examined.iter().map(|r| r.rect()).chain([around_expected]);
-    let windows = merge_windows(boxes.map(|b| (images.contrast.image_rect(b), b)));
-    let mut scored = Vec::new();
-    for (index, window) in windows.iter().enumerate() {
-        let search = window.search;
-        let mut found = hough_circles(&images.contrast.image, search, &rim_settings, true)?;
-        found.truncate(p.rim_candidates * window.members.len());
+    let (mut windows, mut scored) = (Vec::new(), Vec::new());
+    for region in examined.iter().copied().chain([&around_expected]) {
+        let crop = |w: Rect| inputs.rim_source.roi(w).op(OP)?.try_clone().op(OP);
+        let contrast = SearchWindow::new(frame, region.rect(), surround_px, shrink, crop)?;
+        let rim = RimImage::new(&contrast.image, sigma_px, inputs.specimen_is_dark)?;
+        clock.lap("rim windows: crop, shrink, gradient");
+        let mut found = hough_circles(&contrast.image, contrast.roi, &rim_settings, true)?;
+        found.truncate(p.rim_candidates);
         clock.lap("rim candidates (HoughCircles, low votes)");
-        if let Some(map) = &images.yolk {
-            found.extend(hough_circles(&map.image, search, seed_settings, true)?);
-            found.extend(blob_candidates(&map.image, search, radii)?);
-        }
+        let yolk = match inputs.yolk {
+            Some(source) => {
+                let crop = |w| source.map_in(w);
+                let win = SearchWindow::new(frame, region.rect(), surround_px, shrink, crop)?;
+                found.extend(hough_circles(&win.image, win.roi, seed_settings, true)?);
+                found.extend(blob_candidates(&win.image, win.roi, radii)?);
+                Some(win)
+            }
+            None => None,
+        };
         clock.lap("yolk-map circles and blobs");
         for local in found {
-            let frame_circle = images.contrast.to_frame(local);
+            let frame_circle = contrast.to_frame(local);
             let specimen = disc_fraction(
                 inputs.foreground,
                 frame_circle.center_px,
@@ -138,13 +129,20 @@ pub fn choose_by_rim(
                 continue;
             }
             scored.push(Scored {
-                window: index,
+                window: windows.len(),
                 frame: frame_circle,
-                score: images.rim.score(local.center_px, local.radius_px),
+                score: rim.score(local.center_px, local.radius_px),
                 local,
             });
         }
         clock.lap("candidate checks (specimen disc, rim score)");
+        let roi = region.rect() & Rect::new(0, 0, frame.width, frame.height);
+        windows.push(Window {
+            roi: [roi.x, roi.y, roi.width, roi.height],
+            contrast,
+            rim,
+            yolk,
+        });
     }
     // The yolk test is the costly part of a candidate's check (a dozen masked means), so it
     // runs in order of rim strength and only as far as the choice needs: up to the strongest
@@ -157,7 +155,7 @@ pub fn choose_by_rim(
     };
     let mut best = None;
     for (i, s) in scored.iter_mut().enumerate() {
-        test_yolk(s, &images)?;
+        test_yolk(s, &windows)?;
         if eligible(s) {
             best = Some(i);
             break;
@@ -175,7 +173,7 @@ pub fn choose_by_rim(
         .iter_mut()
         .take_while(|s| s.score.strength >= floor);
     for s in rivals {
-        test_yolk(s, &images)?;
+        test_yolk(s, &windows)?;
     }
     let candidates: Vec<Candidate> = scored.iter().map(|s| s.frame).collect();
     let best = &scored[best];
@@ -191,62 +189,14 @@ pub fn choose_by_rim(
             distance(a.frame.center_px, expected).total_cmp(&distance(b.frame.center_px, expected))
         })
         .unwrap_or(best);
-    let roi = region_of(&windows[chosen.window], chosen.frame.center_px, frame);
-    settle(chosen, &images, roi, inputs.gray, candidates, p)
-}
-
-/// Samples per axis of the specimen disc test: the disc's foreground fraction is counted on
-/// a grid of about this many points across its diameter (speed step: a few hundred pixels
-/// decide a fraction compared with 0.25 as well as tens of thousands).
-const SPECIMEN_SAMPLES: f64 = 20.0;
-
-/// Merges the windows (search rectangle, frame box) in order: one whose overlap with a
-/// window so far is at least half the smaller of the two joins it as their union.
-fn merge_windows(boxes: impl Iterator<Item = (Rect, Rect)>) -> Vec<Window> {
-    let area = |r: Rect| i64::from(r.width.max(0)) * i64::from(r.height.max(0));
-    let mut windows: Vec<Window> = Vec::new();
-    for (search, frame_box) in boxes {
-        if area(search) == 0 {
-            continue;
-        }
-        let joins = windows
-            .iter_mut()
-            .find(|w| 2 * area(w.search & search) >= area(w.search).min(area(search)));
-        match joins {
-            Some(w) => {
-                w.search |= search;
-                w.members.push(frame_box);
-            }
-            None => windows.push(Window {
-                search,
-                members: vec![frame_box],
-            }),
-        }
-    }
-    windows
-}
-
-/// The box reported with the target: the first region of its window holding its centre, else
-/// the window's first region; clipped to the frame.
-fn region_of(window: &Window, center: [f64; 2], frame: opencv::core::Size) -> [i32; 4] {
-    let holds = |r: &&Rect| {
-        (f64::from(r.x)..f64::from(r.x + r.width)).contains(&center[0])
-            && (f64::from(r.y)..f64::from(r.y + r.height)).contains(&center[1])
-    };
-    let chosen = window
-        .members
-        .iter()
-        .find(holds)
-        .unwrap_or(&window.members[0]);
-    let roi = *chosen & Rect::new(0, 0, frame.width, frame.height);
-    [roi.x, roi.y, roi.width, roi.height]
+    settle(chosen, &windows[chosen.window], inputs.gray, candidates, p)
 }
 
 /// The yolk test of seed 001's yolk map (`yolk_contrast`) for `s`, in its window, when the
 /// yolk test is on; recorded on the candidate.
-fn test_yolk(s: &mut Scored, images: &SearchImages) -> Result<(), VisionError> {
-    if let Some(map) = &images.yolk {
-        let contrast = yolk_contrast(&map.image, s.local.center_px, s.local.radius_px)?;
+fn test_yolk(s: &mut Scored, windows: &[Window]) -> Result<(), VisionError> {
+    if let Some(win) = &windows[s.window].yolk {
+        let contrast = yolk_contrast(&win.image, s.local.center_px, s.local.radius_px)?;
         s.local.contrast = Some(contrast);
         s.frame.contrast = Some(contrast);
     }
@@ -254,30 +204,29 @@ fn test_yolk(s: &mut Scored, images: &SearchImages) -> Result<(), VisionError> {
 }
 
 /// Refits the chosen circle to its rim, then refuses it when black inside or without a round
-/// edge; otherwise the target, reported with the box `roi` (frame px).
+/// edge; otherwise the target.
 fn settle(
     chosen: &Scored,
-    images: &SearchImages,
-    roi: [i32; 4],
+    window: &Window,
     gray: &Mat,
     candidates: Vec<Candidate>,
     p: &YolkParams,
 ) -> Result<Choice, VisionError> {
-    let (center, radius) = images
+    let (center, radius) = window
         .rim
         .fit(chosen.local.center_px, chosen.local.radius_px)
         .unwrap_or((chosen.local.center_px, chosen.local.radius_px));
-    let contrast = match &images.yolk {
-        Some(map) => Some(yolk_contrast(&map.image, center, radius)?),
+    let contrast = match &window.yolk {
+        Some(win) => Some(yolk_contrast(&win.image, center, radius)?),
         None => None,
     };
-    let fitted = images.contrast.to_frame(Candidate {
+    let fitted = window.contrast.to_frame(Candidate {
         center_px: center,
         radius_px: radius,
         source: CandidateSource::RimFit,
         contrast,
     });
-    let coverage = images.rim.score(center, radius).coverage;
+    let coverage = window.rim.score(center, radius).coverage;
     if coverage < p.min_rim_coverage {
         let reason = NotFoundReason::NoRoundEdge {
             coverage,
@@ -301,12 +250,17 @@ fn settle(
         outcome: Outcome::Found {
             center_px: fitted.center_px,
             radius_px: fitted.radius_px,
-            roi,
+            roi: window.roi,
         },
         candidates,
         chosen: Some(fitted),
     })
 }
+
+/// Samples per axis of the specimen disc test: the disc's foreground fraction is counted on
+/// a grid of about this many points across its diameter (speed step, issue 13: a few hundred
+/// pixels decide a fraction compared with 0.25 as well as tens of thousands).
+const SPECIMEN_SAMPLES: f64 = 20.0;
 
 /// Fraction of the disc (`center`, `radius`, frame px; the part inside the 8-bit `image`)
 /// where `holds` is true of the pixel, counted on a grid of about `samples` points across the

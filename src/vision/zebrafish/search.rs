@@ -56,52 +56,23 @@ impl SearchWindow {
             f64::from(window.width) / f64::from(small.cols()),
             f64::from(window.height) / f64::from(small.rows()),
         ];
-        let mut out = Self {
-            image: small,
-            roi: Rect::default(),
-            window,
-            scale,
-        };
-        out.roi = out.image_rect(roi);
-        Ok(out)
-    }
-
-    /// The whole of a frame-sized `image` shrunk by `1 / shrink` (as [`SearchWindow::new`] over
-    /// the whole frame, without copying the frame first): the windows of every region are
-    /// then rectangles of it ([`SearchWindow::image_rect`]), computed once per frame.
-    pub fn whole(image: &Mat, shrink: f64) -> Result<Self, VisionError> {
-        const OP: &str = "circle search image";
-        let size = image.size().op(OP)?;
-        let small_size = Size::new(
-            ((f64::from(size.width) / shrink).round() as i32).max(1),
-            ((f64::from(size.height) / shrink).round() as i32).max(1),
-        );
-        let small = if shrink > 1.0 && small_size != size {
-            let mut small = Mat::default();
-            imgproc::resize(image, &mut small, small_size, 0.0, 0.0, imgproc::INTER_AREA).op(OP)?;
-            small
-        } else {
-            image.try_clone().op(OP)?
-        };
-        let frame = Rect::new(0, 0, size.width, size.height);
-        // Already shrunk: `new` takes the scale from the two sizes.
-        Self::new(size, frame, 0, 1.0, |_| Ok(small))
-    }
-
-    /// A frame rectangle in `image` pixels (rounded outward, clipped to the image).
-    pub fn image_rect(&self, frame_rect: Rect) -> Rect {
         let to_small = |from: i32, origin: i32, s: f64| f64::from(from - origin) / s;
-        let [sx, sy] = self.scale;
         let (x0, y0) = (
-            to_small(frame_rect.x, self.window.x, sx).floor() as i32,
-            to_small(frame_rect.y, self.window.y, sy).floor() as i32,
+            to_small(roi.x, window.x, scale[0]).floor() as i32,
+            to_small(roi.y, window.y, scale[1]).floor() as i32,
         );
         let (x1, y1) = (
-            to_small(frame_rect.x + frame_rect.width, self.window.x, sx).ceil() as i32,
-            to_small(frame_rect.y + frame_rect.height, self.window.y, sy).ceil() as i32,
+            to_small(roi.x + roi.width, window.x, scale[0]).ceil() as i32,
+            to_small(roi.y + roi.height, window.y, scale[1]).ceil() as i32,
         );
-        let inside = Rect::new(0, 0, self.image.cols(), self.image.rows());
-        Rect::new(x0, y0, (x1 - x0).max(1), (y1 - y0).max(1)) & inside
+        let inside = Rect::new(0, 0, small.cols(), small.rows());
+        let roi = Rect::new(x0, y0, (x1 - x0).max(1), (y1 - y0).max(1)) & inside;
+        Ok(Self {
+            image: small,
+            roi,
+            window,
+            scale,
+        })
     }
 
     /// Mean frame px per search px, for scaling radii.
