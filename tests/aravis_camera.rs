@@ -14,9 +14,6 @@ use microinject::devices::{Camera, Clock, DeviceError, Frame, RealClock};
 use microinject::layout::MamLayout;
 use microinject::rig::file::{CameraSpec, RigError, RigFile};
 use microinject::rig::{RigOptions, open_rig};
-use microinject::sim::Illumination;
-use microinject::sim::devices::SimRigConfig;
-use microinject::sim::plugin::SimSetup;
 use opencv::prelude::*;
 use std::io::Read;
 use std::path::{Path, PathBuf};
@@ -100,16 +97,7 @@ impl Drop for FakeCamera {
 
 /// The simulated stage, manipulator and injector for the other roles.
 fn options() -> RigOptions {
-    RigOptions {
-        sim: SimSetup {
-            config: SimRigConfig::default(),
-            layout: MamLayout::load(layout("mam-seed001.toml")).unwrap(),
-            seed: 1,
-            illumination: Illumination::BrightField,
-            virtual_clock: true,
-        },
-        pty_simulators: None,
-    }
+    RigOptions::simulated(MamLayout::load(layout("mam-seed001.toml")).unwrap(), 1)
 }
 
 /// The shipped rig-aravis-fake.toml with its camera id replaced by `id`.

@@ -10,9 +10,7 @@ use microinject::rig::file::{
     CameraSpec, InjectorSpec, ManipulatorDriver, RigError, RigFile, StageDriver,
 };
 use microinject::rig::{RigOptions, RigRoles, open_rig};
-use microinject::sim::Illumination;
 use microinject::sim::devices::SimRigConfig;
-use microinject::sim::plugin::SimSetup;
 use microinject::sim::pty::SimDevices;
 use microinject::tasks::Cancel;
 use std::path::{Path, PathBuf};
@@ -26,16 +24,7 @@ fn layout(name: &str) -> PathBuf {
 /// The simulated parts on the shipped MAM (virtual clock where every role is simulated), no
 /// pty simulators served by the rig itself.
 fn sim_options() -> RigOptions {
-    RigOptions {
-        sim: SimSetup {
-            config: SimRigConfig::default(),
-            layout: MamLayout::load(layout("mam-seed001.toml")).unwrap(),
-            seed: 1,
-            illumination: Illumination::BrightField,
-            virtual_clock: true,
-        },
-        pty_simulators: None,
-    }
+    RigOptions::simulated(MamLayout::load(layout("mam-seed001.toml")).unwrap(), 1)
 }
 
 /// Open `file` with [`sim_options`]; the referee is not needed here.

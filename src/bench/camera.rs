@@ -7,7 +7,6 @@ use crate::bench::median_p90_ms;
 use crate::layout::MamLayout;
 use crate::rig::file::RigFile;
 use crate::rig::{RigOptions, open_rig};
-use crate::sim::plugin::SimSetup;
 use opencv::prelude::MatTraitConst;
 use std::path::Path;
 use std::time::{Duration, Instant};
@@ -16,16 +15,7 @@ use std::time::{Duration, Instant};
 pub fn run(rig: &Path, layout: &Path, frames: usize) -> anyhow::Result<()> {
     anyhow::ensure!(frames >= 2, "--frames {frames}: at least 2");
     let file = RigFile::load(rig)?;
-    let options = RigOptions {
-        sim: SimSetup {
-            config: Default::default(),
-            layout: MamLayout::load(layout)?,
-            seed: 1,
-            illumination: crate::devices::Illumination::BrightField,
-            virtual_clock: true,
-        },
-        pty_simulators: None,
-    };
+    let options = RigOptions::simulated(MamLayout::load(layout)?, 1);
     let (mut roles, _referee) = open_rig(&file, &options)?;
     for w in &roles.warnings {
         println!("warning: {w}");

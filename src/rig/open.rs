@@ -13,6 +13,7 @@ use crate::devices::drivers::thorlabs_apt::{Bbd103, Bbd103Config};
 use crate::devices::{
     Camera, Clock, DeviceError, Injector, Manipulator, Microscope, RealClock, Telemetry, XyStage,
 };
+use crate::layout::MamLayout;
 use crate::rig::file::{
     CameraSpec, InjectorSpec, ManipulatorDriver, RigError, RigFile, StageDriver,
 };
@@ -69,6 +70,23 @@ pub struct RigOptions {
     /// Serve the MPC-200 and BBD103 simulators on ptys over the simulated world, linked into
     /// this folder (for `layouts/rig-sim-pty.toml`).
     pub pty_simulators: Option<PathBuf>,
+}
+
+impl RigOptions {
+    /// The simulated parts on `layout` populated from `seed`: the default simulated rig, bright
+    /// field, on a virtual clock, no pty simulators (headless runs, benches and tests).
+    pub fn simulated(layout: MamLayout, seed: u64) -> Self {
+        Self {
+            sim: SimSetup {
+                config: Default::default(),
+                layout,
+                seed,
+                illumination: crate::devices::Illumination::BrightField,
+                virtual_clock: true,
+            },
+            pty_simulators: None,
+        }
+    }
 }
 
 /// True when every role of the rig file is played by the simulator.

@@ -7,7 +7,6 @@ use crate::devices::{Camera, Clock};
 use crate::layout::{LayoutError, MamLayout};
 use crate::rig::file::{RigError, RigFile};
 use crate::rig::{RigOptions, RigRoles, open_rig};
-use crate::sim::plugin::SimSetup;
 use crate::sim::referee::Referee;
 use crate::store::{Journal, JournalError, RunId, TaughtBy};
 use crate::tasks::Cancel;
@@ -134,16 +133,7 @@ pub fn open_headless_rig(
     points: InjectionPoints,
 ) -> Result<OpenedRig, HeadlessError> {
     let file = RigFile::load(rig_file)?;
-    let options = RigOptions {
-        sim: SimSetup {
-            config: Default::default(),
-            layout: layout.clone(),
-            seed,
-            illumination: crate::devices::Illumination::BrightField,
-            virtual_clock: true,
-        },
-        pty_simulators: None,
-    };
+    let options = RigOptions::simulated(layout.clone(), seed);
     let (roles, referee) = open_rig(&file, &options)?;
     let RigRoles {
         stage,
