@@ -13,13 +13,18 @@ pub enum TaskError {
 }
 
 impl TaskError {
-    /// A failure from any error, keeping its whole `source()` chain in the text.
+    /// A failure from any error, keeping its whole `source()` chain in the text; a cause whose
+    /// text the message already holds (an error that prints its source, `"…: {0}"`) is not
+    /// repeated.
     pub fn failed(error: impl std::error::Error) -> Self {
         let mut text = error.to_string();
         let mut source = error.source();
         while let Some(cause) = source {
-            text.push_str(": ");
-            text.push_str(&cause.to_string());
+            let said = cause.to_string();
+            if !text.contains(&said) {
+                text.push_str(": ");
+                text.push_str(&said);
+            }
             source = cause.source();
         }
         TaskError::Failed(text)
@@ -51,6 +56,21 @@ mod tests {
         assert_eq!(
             TaskError::failed(error),
             TaskError::Failed("stage MLS-203: move failed: no reply within 500 ms".into())
+        );
+    }
+
+    #[derive(Debug, thiserror::Error)]
+    #[error("pipette alignment: {0}")]
+    struct Printing(#[from] Outer);
+
+    #[test]
+    fn a_cause_the_message_already_prints_is_not_repeated() {
+        let error = Printing(Outer(std::io::Error::other("no reply within 500 ms")));
+        assert_eq!(
+            TaskError::failed(error),
+            TaskError::Failed(
+                "pipette alignment: stage MLS-203: move failed: no reply within 500 ms".into()
+            )
         );
     }
 }

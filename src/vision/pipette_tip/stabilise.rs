@@ -38,6 +38,8 @@ impl Default for TipStabiliser {
 const OUTLIER_SIGMAS: f64 = 3.0;
 /// …and at least this many px from it.
 const OUTLIER_FLOOR_PX: f64 = 4.0;
+/// The window stretches to at most this many windows to hold `min_sightings`.
+pub const MAX_STRETCH: f64 = 3.0;
 
 impl TipStabiliser {
     /// Keep `window_s` seconds of sightings; give a tip once `min_sightings` are in.
@@ -54,16 +56,20 @@ impl TipStabiliser {
         self.sightings.clear();
     }
 
-    /// Add the sighting of a frame taken at `t_s` (a frame without one adds nothing).
+    /// Add the sighting of a frame taken at `t_s` (a frame without one adds nothing). Sightings
+    /// older than the window are forgotten, but not the newest `min_sightings` while they are
+    /// within [`MAX_STRETCH`] windows: when frames come slower than `min_sightings` per window
+    /// (a loaded computer, a slow camera), the window stretches instead of never holding enough.
     pub fn push(&mut self, t_s: f64, sighting: Option<&TipSighting>) {
         if let Some(s) = sighting {
             self.sightings.push_back((t_s, s.tip_px));
         }
-        while self
-            .sightings
-            .front()
-            .is_some_and(|(t, _)| *t < t_s - self.window_s)
-        {
+        let older_than = |t: f64, windows: f64| t < t_s - windows * self.window_s;
+        while let Some(&(t, _)) = self.sightings.front() {
+            let beyond = self.sightings.len() > self.min_sightings && older_than(t, 1.0);
+            if !(beyond || older_than(t, MAX_STRETCH)) {
+                break;
+            }
             self.sightings.pop_front();
         }
     }

@@ -30,6 +30,21 @@ fn the_stabiliser_averages_a_second_of_sightings_without_the_outliers() {
 }
 
 #[test]
+fn slow_frames_stretch_the_window_to_the_minimum_sightings() {
+    // 5 sightings needed in 0.5 s, but a loaded computer processes a frame every 0.15 s: the
+    // window holds only 4 of them, so it stretches to the newest 5 (0.6 s) rather than never
+    // giving a tip; sightings beyond three windows still expire.
+    let mut s = TipStabiliser::new(0.5, 5);
+    for i in 0..12 {
+        s.push(f64::from(i) * 0.15, Some(&sighting(10.0, 20.0)));
+    }
+    let tip = s.tip().expect("the newest 5 sightings");
+    assert_eq!(tip.inliers + tip.outliers, 5, "{tip:?}");
+    s.push(1.65 + 1.6, None);
+    assert!(s.tip().is_none());
+}
+
+#[test]
 fn too_few_sightings_give_no_tip_and_old_ones_expire() {
     let mut s = TipStabiliser::new(1.0, 5);
     for i in 0..4 {
