@@ -45,7 +45,10 @@ pub enum TipError {
         source: VisionError,
     },
     /// Too few frames showed a tip.
-    #[error("tip localisation: {seen} of {frames} frames of {camera} showed a pipette tip")]
+    #[error(
+        "tip localisation: {seen} of {frames} frames of {camera} showed a pipette tip, \
+         {needed} needed"
+    )]
     NotSeen {
         /// The camera.
         camera: String,
@@ -53,11 +56,15 @@ pub enum TipError {
         frames: usize,
         /// Frames with a tip.
         seen: usize,
+        /// Sightings needed (`TipSettings::min_sightings`).
+        needed: usize,
     },
 }
 
 /// Localise the tip (seed 000 III-D): grab frames until a full window of sightings gives a
-/// stabilised tip, or `max_frames` have been grabbed. Stop returns the camera's `Cancelled`.
+/// stabilised tip, or `max_frames` have been grabbed (then the sightings so far, when there are
+/// enough: a fast camera fills `max_frames` before the window). Stop returns the camera's
+/// `Cancelled`.
 pub fn locate_tip(
     camera: &mut dyn Camera,
     locator: &mut dyn TipLocator,
@@ -81,22 +88,94 @@ pub fn locate_tip(
         seen += usize::from(sighting.is_some());
         stabiliser.push(t_s, sighting.as_ref());
         let watched = t_s - *first_t.get_or_insert(t_s);
-        if watched >= settings.window_s * 0.9
+        let last = frames == settings.max_frames;
+        if (watched >= settings.window_s * 0.9 || last)
             && let Some(tip) = stabiliser.tip()
         {
             return Ok(tip);
         }
-        if frames == settings.max_frames {
-            return Err(TipError::NotSeen {
-                camera: camera.name().to_string(),
-                frames,
-                seen,
-            });
+        if last {
+            break;
         }
     }
     Err(TipError::NotSeen {
         camera: camera.name().to_string(),
-        frames: 0,
+        frames: settings.max_frames,
         seen,
+        needed: settings.min_sightings,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::devices::Frame;
+    use crate::vision::pipette_tip::TipSighting;
+    use opencv::core::Mat;
+
+    /// A camera giving a frame every `period_ms` of rig time.
+    struct Paced {
+        period_ms: f64,
+        frames: u32,
+    }
+
+    impl Camera for Paced {
+        fn name(&self) -> &str {
+            "paced camera"
+        }
+        fn resolution(&self) -> (u32, u32) {
+            (8, 8)
+        }
+        fn grab(&mut self) -> Result<Frame, DeviceError> {
+            self.frames += 1;
+            Ok(Frame {
+                image: Mat::default(),
+                timestamp_ms: f64::from(self.frames) * self.period_ms,
+            })
+        }
+    }
+
+    /// Sees the tip at (10, 20) in every frame, or never.
+    struct Always(bool);
+
+    impl TipLocator for Always {
+        fn name(&self) -> &str {
+            "always"
+        }
+        fn locate(&mut self, _: &Mat) -> Result<Option<TipSighting>, VisionError> {
+            Ok(self.0.then_some(TipSighting {
+                tip_px: [10.0, 20.0],
+                axis: [1.0, 0.0],
+                blur_px: 1.0,
+                coarse_px: [10.0, 20.0],
+            }))
+        }
+    }
+
+    #[test]
+    fn a_fast_camera_that_fills_max_frames_before_the_window_still_gives_a_tip() {
+        let mut camera = Paced {
+            period_ms: 10.0,
+            frames: 0,
+        };
+        let settings = TipSettings::default();
+        let tip = locate_tip(&mut camera, &mut Always(true), &settings, &Cancel::never()).unwrap();
+        assert_eq!(tip.tip_px, [10.0, 20.0]);
+        assert_eq!(camera.frames as usize, settings.max_frames);
+    }
+
+    #[test]
+    fn too_few_sightings_say_how_many_were_needed() {
+        let mut camera = Paced {
+            period_ms: 66.7,
+            frames: 0,
+        };
+        let settings = TipSettings::default();
+        let error = locate_tip(&mut camera, &mut Always(false), &settings, &Cancel::never());
+        let text = error.unwrap_err().to_string();
+        assert_eq!(
+            text,
+            "tip localisation: 0 of 45 frames of paced camera showed a pipette tip, 8 needed"
+        );
+    }
 }
