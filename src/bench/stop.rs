@@ -2,13 +2,15 @@
 //! MPC-200 and Thorlabs BBD103 drivers run against the pty simulators (PROTOCOLS.md: interrupt
 //! `03`; MOVE_STOP immediate); each trial starts a move of a few mm, raises Stop from another
 //! thread at a random moment of it, and times `StopSignal::raise()` → `wait_for_move` returned
-//! `Cancelled` with the simulated device at rest. Wall-clock figures of the machine at hand.
+//! `Cancelled` with the device at rest as the driver reads it (two position reads that agree),
+//! as on a lab's rig: the bench does not look at the simulator's world. Wall-clock figures of
+//! the machine at hand.
 
 use crate::devices::drivers::sutter_mpc200::{Mpc200, Mpc200Config};
 use crate::devices::drivers::thorlabs_apt::{Bbd103, Bbd103Config};
 use crate::devices::kinematics::Profile;
 use crate::devices::{AxisLimits, DeviceError, Manipulator, MoveSpeed, XyStage};
-use crate::sim::devices::{SimRigConfig, SimWorld};
+use crate::sim::devices::SimRigConfig;
 use crate::sim::pty::SimDevices;
 use crate::tasks::{Cancel, StopSignal};
 use anyhow::Context;
@@ -19,10 +21,13 @@ use std::time::{Duration, Instant};
 /// The Stop → halted latency the drivers aim for, ms.
 pub const TARGET_MS: f64 = 50.0;
 
-/// Longest wait for the simulated device to come to rest after the driver returned.
+/// Longest wait for the device to come to rest after the driver returned.
 const REST_TIMEOUT: Duration = Duration::from_secs(1);
 
-/// A driver under test and the simulated device it moves.
+/// Two position reads this close, µm on every axis, say the device is at rest.
+const AT_REST_UM: f64 = 0.1;
+
+/// A driver under test.
 trait Subject {
     /// "MPC-200 (fast move)".
     fn label(&self) -> &'static str;
@@ -30,10 +35,10 @@ trait Subject {
     fn start_random(&mut self, rng: &mut ChaCha8Rng) -> anyhow::Result<Duration>;
     /// The driver's wait for the started move.
     fn wait(&mut self, cancel: &Cancel) -> Result<(), DeviceError>;
-    /// How the simulator's world says the device moves.
-    fn moving(&self) -> fn(&SimWorld) -> bool;
-    /// The halted position, through the driver and from the world, is short of the target.
-    fn halted_short(&mut self, world: &SimWorld) -> anyhow::Result<bool>;
+    /// The position the driver reads, µm per axis.
+    fn read_um(&mut self) -> Result<Vec<f64>, DeviceError>;
+    /// `halted` (as read) is short of the started move's target.
+    fn halted_short(&self, halted: &[f64]) -> bool;
 }
 
 /// A target 2–5 mm from `from` on each axis, the direction random but kept 1 mm inside `limits`.
@@ -91,13 +96,13 @@ impl Subject for Needle {
     fn wait(&mut self, cancel: &Cancel) -> Result<(), DeviceError> {
         self.driver.wait_for_move(cancel)
     }
-    fn moving(&self) -> fn(&SimWorld) -> bool {
-        SimWorld::manipulator_is_moving
+    fn read_um(&mut self) -> Result<Vec<f64>, DeviceError> {
+        Ok(self.driver.position_um()?.to_vec())
     }
-    fn halted_short(&mut self, world: &SimWorld) -> anyhow::Result<bool> {
-        let read = self.driver.position_um()?;
-        let seen = world.manipulator_position_um();
-        Ok(short_of(self.start, read, self.target) && short_of(self.start, seen, self.target))
+    fn halted_short(&self, halted: &[f64]) -> bool {
+        halted
+            .try_into()
+            .is_ok_and(|h| short_of(self.start, h, self.target))
     }
 }
 
@@ -125,13 +130,13 @@ impl Subject for Stage {
     fn wait(&mut self, cancel: &Cancel) -> Result<(), DeviceError> {
         self.driver.wait_for_move(cancel)
     }
-    fn moving(&self) -> fn(&SimWorld) -> bool {
-        SimWorld::stage_is_moving
+    fn read_um(&mut self) -> Result<Vec<f64>, DeviceError> {
+        Ok(self.driver.position_um()?.to_vec())
     }
-    fn halted_short(&mut self, world: &SimWorld) -> anyhow::Result<bool> {
-        let read = self.driver.position_um()?;
-        let seen = world.stage_position_um();
-        Ok(short_of(self.start, read, self.target) && short_of(self.start, seen, self.target))
+    fn halted_short(&self, halted: &[f64]) -> bool {
+        halted
+            .try_into()
+            .is_ok_and(|h| short_of(self.start, h, self.target))
     }
 }
 
@@ -143,54 +148,61 @@ struct Figures {
     missed: usize,
 }
 
-/// One trial: start, Stop at a random 10–90 % of the expected duration, time until halted.
+/// One trial: start, Stop at a random 10–90 % of the expected duration, time until the driver
+/// reads the device at rest. A move that ended before Stop (the wait returned `Ok`) is not
+/// counted.
 fn trial(
     subject: &mut dyn Subject,
-    world: &SimWorld,
     rng: &mut ChaCha8Rng,
     figures: &mut Figures,
 ) -> anyhow::Result<()> {
     let expected = subject.start_random(rng)?;
     let delay = expected.mul_f64(rng.random_range(0.1..0.9));
-    let moving = subject.moving();
     let stop = StopSignal::new();
     let token = stop.token();
     let (outcome, returned, raiser) = std::thread::scope(|scope| {
         let raiser = scope.spawn(|| {
             std::thread::sleep(delay);
-            let was_moving = moving(world);
             let raised = Instant::now();
             stop.raise();
-            (raised, was_moving)
+            raised
         });
         let outcome = subject.wait(&token);
         let returned = Instant::now();
         (outcome, returned, raiser.join())
     });
-    let (raised, was_moving) =
-        raiser.map_err(|_| anyhow::anyhow!("the Stop thread panicked (a bug)"))?;
+    let raised = raiser.map_err(|_| anyhow::anyhow!("the Stop thread panicked (a bug)"))?;
     match outcome {
-        Err(DeviceError::Cancelled { .. }) if was_moving => {}
-        Ok(()) | Err(DeviceError::Cancelled { .. }) => {
+        Err(DeviceError::Cancelled { .. }) => {}
+        Ok(()) => {
             figures.missed += 1;
             return Ok(());
         }
         Err(e) => return Err(e).context(subject.label()),
     }
-    let mut halted = returned;
-    while moving(world) {
-        halted = Instant::now();
+    let (mut halted, mut last) = (returned, subject.read_um()?);
+    loop {
+        std::thread::sleep(Duration::from_millis(1));
+        let read = subject.read_um()?;
+        let at = Instant::now();
+        if read
+            .iter()
+            .zip(&last)
+            .all(|(a, b)| (a - b).abs() <= AT_REST_UM)
+        {
+            break;
+        }
         anyhow::ensure!(
-            halted < returned + REST_TIMEOUT,
+            at < returned + REST_TIMEOUT,
             "{}: still moving {REST_TIMEOUT:?} after Stop",
             subject.label()
         );
-        std::thread::sleep(Duration::from_micros(200));
+        (halted, last) = (at, read);
     }
     figures
         .latencies
         .push(halted.saturating_duration_since(raised));
-    figures.short += usize::from(subject.halted_short(world)?);
+    figures.short += usize::from(subject.halted_short(&last));
     Ok(())
 }
 
@@ -229,7 +241,7 @@ pub fn run(trials: usize, seed: u64) -> anyhow::Result<()> {
     };
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     println!(
-        "Stop → halted (StopSignal::raise() until wait_for_move returned Cancelled and the simulated device is at rest), real drivers against the pty simulators, moves of 2–5 mm per axis, Stop at a random 10–90 % of each move (seed {seed})"
+        "Stop → halted (StopSignal::raise() until wait_for_move returned Cancelled and two position reads through the driver agree), real drivers against the pty simulators, moves of 2–5 mm per axis, Stop at a random 10–90 % of each move (seed {seed})"
     );
     let subjects: [&mut dyn Subject; 2] = [&mut needle, &mut stage];
     for subject in subjects {
@@ -240,7 +252,7 @@ pub fn run(trials: usize, seed: u64) -> anyhow::Result<()> {
                 "{}: too many moves ended before Stop",
                 subject.label()
             );
-            trial(subject, &sims.world, &mut rng, &mut figures)?;
+            trial(subject, &mut rng, &mut figures)?;
         }
         report(subject.label(), &mut figures);
     }
