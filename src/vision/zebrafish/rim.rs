@@ -47,8 +47,8 @@ pub struct RimImage {
     gy: Vec<f32>,
     width: i32,
     height: i32,
-    /// Robust 1 σ of one gradient component over the window (its median absolute value /
-    /// 0.6745: most of a window is background).
+    /// Robust 1 σ of one gradient component over the window (the median absolute value of
+    /// every [`NOISE_SAMPLE_STEP`]-th one / 0.6745: most of a window is background).
     noise: f64,
     /// +1 when the image is specimen-bright, −1 when the specimen is dark.
     sign: f64,
@@ -95,8 +95,8 @@ impl RimImage {
             Ok(m.data_typed::<f32>().op(OP)?.to_vec())
         };
         let (gx, gy) = (as_vec(sobel(1, 0)?)?, as_vec(sobel(0, 1)?)?);
-        // Every NOISE_SAMPLE_STEP-th value: the median of a third of a million gradients is
-        // the median of them all to well within its use (a three-σ floor).
+        // Every NOISE_SAMPLE_STEP-th value: a window's tens of thousands of sampled gradients
+        // have the median of them all to well within its use (a three-σ floor).
         let mut magnitudes: Vec<f32> = gx
             .iter()
             .step_by(NOISE_SAMPLE_STEP)

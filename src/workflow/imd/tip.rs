@@ -94,9 +94,6 @@ pub fn locate_tip(
         {
             return Ok(tip);
         }
-        if last {
-            break;
-        }
     }
     Err(TipError::NotSeen {
         camera: camera.name().to_string(),
