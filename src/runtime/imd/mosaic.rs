@@ -33,13 +33,6 @@ impl MosaicView {
         let (small, scale) = shrink(&gray)?;
         let image = mat_to_color_image(&small)?;
         let px = |p: [f64; 2]| [(p[0] * scale) as f32, (p[1] * scale) as f32];
-        let mm_to_px = |mm: [f64; 2]| {
-            let s = 1e3 / mosaic.um_per_px;
-            px([
-                (mm[0] - mosaic.origin_mm[0]) * s,
-                (mm[1] - mosaic.origin_mm[1]) * s,
-            ])
-        };
         Ok(Self {
             image: Arc::new(image),
             um_per_px: mosaic.um_per_px / scale,
@@ -47,7 +40,7 @@ impl MosaicView {
             centre: scan
                 .centre
                 .as_ref()
-                .map(|c| mm_to_px(c.centre_mm))
+                .map(|c| px(mosaic.px_from_stage_mm(c.centre_mm)))
                 .map_err(Clone::clone),
             fit: scan
                 .centre

@@ -82,6 +82,16 @@ impl Mosaic {
         [self.origin_mm[0] + px[0] * s, self.origin_mm[1] + px[1] * s]
     }
 
+    /// The mosaic pixel of the stage-frame point `mm` (the inverse of
+    /// [`Mosaic::stage_mm_from_px`]).
+    pub fn px_from_stage_mm(&self, mm: [f64; 2]) -> [f64; 2] {
+        let s = 1e3 / self.um_per_px;
+        [
+            (mm[0] - self.origin_mm[0]) * s,
+            (mm[1] - self.origin_mm[1]) * s,
+        ]
+    }
+
     /// The mosaic as 8-bit gray, for display and files.
     pub fn to_gray8(&self) -> Result<Mat, VisionError> {
         let mut out = Mat::default();
