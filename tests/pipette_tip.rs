@@ -1,11 +1,12 @@
-//! Tip localisation on the simulated stereoscope (seed 000 III-D, issue 12 item 6): the
-//! classical locator over frames with the pipette at random places and mountings, its tip
-//! 0–800 µm above the in-focus gel, is held to median ≤ 5 px and 95th percentile ≤ 15 px against
-//! the simulator's truth (ignored: not met yet); the injector shows in the context cameras; `replay --pipeline tip`
-//! writes one line per image and goes on past an unreadable one. `microinject bench tip`
-//! runs the study on more frames.
+//! Tip localisation on the simulated stereoscope (seed 000 III-D, issue 12 item 6): over frames
+//! with the pipette at random places and mountings, its tip 0–800 µm above the in-focus gel,
+//! the locator the IMD run uses (against a frame without the pipette) is held to median ≤ 5 px
+//! and 95th percentile ≤ 15 px against the simulator's truth, and the background-free glass
+//! locator to the same (ignored: not met yet); the injector shows in the context cameras;
+//! `replay --pipeline tip` writes one line per image and goes on past an unreadable one.
+//! `microinject bench tip` runs the study on more frames.
 
-use microinject::bench::tip::{tip_frame, tip_study};
+use microinject::bench::tip::{background_tip_study, tip_frame, tip_study};
 use microinject::replay::tip::{TipRecord, replay_tip};
 use microinject::sim::imd::pipette::PipetteMount;
 use microinject::sim::imd::stereoscope::StereoscopeModel;
@@ -23,6 +24,19 @@ fn the_classical_locator_meets_the_targets_across_defocus() {
     println!("{study}");
     assert!(study.all.median_px <= 5.0, "{study}");
     assert!(study.all.p95_px <= 15.0, "{study}");
+}
+
+#[test]
+fn the_locator_against_the_background_meets_the_targets_across_defocus() {
+    let model = StereoscopeModel::default();
+    let study = background_tip_study(&model, 64, 2026).expect("study");
+    println!("{study}");
+    assert_eq!(study.all.found, 64, "{study}");
+    assert!(study.all.median_px <= 5.0, "{study}");
+    assert!(study.all.p95_px <= 15.0, "{study}");
+    for band in &study.bands {
+        assert!(band.p95_px <= 15.0, "{:?} µm of defocus: {study}", band.defocus_um);
+    }
 }
 
 #[test]

@@ -19,6 +19,12 @@ const OP: &str = "pipette tip against the background";
 /// levels.
 const MIN_BACKGROUND: f64 = 24.0;
 
+/// Smallest elongation of the darkened region taken for the pipette: against the background
+/// only the glass darkens, and a tip just inside the view's edge the glass comes from shows a
+/// short, wide piece of it (elongation 3–4 on the simulated stereoscope, where the glass
+/// locator's 4 refused 25 of 200 frames).
+const MIN_ELONGATION: f64 = 3.0;
+
 /// The classical locator on the darkening against a background frame.
 #[derive(Clone, Debug)]
 pub struct BackgroundTipLocator {
@@ -32,7 +38,10 @@ impl BackgroundTipLocator {
     /// default parameters.
     pub fn new(background: &Mat) -> Result<Self, VisionError> {
         Ok(Self {
-            params: GlassTipParams::default(),
+            params: GlassTipParams {
+                min_elongation: MIN_ELONGATION,
+                ..GlassTipParams::default()
+            },
             background: gray_f32(background)?,
         })
     }

@@ -1,10 +1,14 @@
 //! The end of a blurred, tapered glass bar along its axis (seed 000 III-D's "tip", located to
-//! a fraction of a pixel): the darkness summed across the axis grows linearly from the tip's
-//! end `t0` (the glass widens), blurred by a Gaussian of σ:
-//! `f(t) = c + a·Φ(z) + b·((t − t0)·Φ(z) + σ·φ(z))`, `z = (t − t0)/σ`. For each σ of a ladder
-//! and `t0` on a grid, `a, b, c` are a linear least-squares fit; the best `t0` is refined by a
-//! parabola through its neighbours' residuals. The half-maximum of the profile would put a
-//! blurred tip inwards by about 0.18·σ² px on this taper; the model does not.
+//! a fraction of a pixel): the darkness summed across the axis rises from the tip's end `t0`
+//! and grows as the glass widens, its widening slowing along the taper, all blurred by a
+//! Gaussian of σ: with `u = t − t0`, `z = u/σ`,
+//! `f(t) = c + a·Φ(z) + b·(u·Φ(z) + σ·φ(z)) + q·((u² + σ²)·Φ(z) + σ·u·φ(z))`
+//! (a blurred step, ramp and quadratic ramp). For each σ of a ladder and `t0` on a grid,
+//! `a, b, c, q` are a linear least-squares fit; the best `t0` is refined by a parabola through
+//! its neighbours' residuals. The half-maximum of the profile would put a blurred tip inwards
+//! by about 0.18·σ² px on this taper; without the quadratic term, the slowing taper of a
+//! real pipette put the fit's end inwards by about 0.45·σ (measured on the simulated
+//! stereoscope, `microinject bench tip`).
 
 /// Standard normal density.
 fn pdf(z: f64) -> f64 {
@@ -28,28 +32,52 @@ fn cdf(z: f64) -> f64 {
     }
 }
 
-/// Residual sum of squares of the best `c + a·g1 + b·g2` fit to `f`.
-fn linear_fit(f: &[f64], g1: &[f64], g2: &[f64]) -> Option<(f64, [f64; 3])> {
-    let n = f.len() as f64;
-    let (mut s1, mut s2, mut s11, mut s12, mut s22) = (0.0, 0.0, 0.0, 0.0, 0.0);
-    let (mut sf, mut s1f, mut s2f, mut sff) = (0.0, 0.0, 0.0, 0.0);
-    for i in 0..f.len() {
-        let (a, b, y) = (g1[i], g2[i], f[i]);
-        s1 += a;
-        s2 += b;
-        s11 += a * a;
-        s12 += a * b;
-        s22 += b * b;
-        sf += y;
-        s1f += a * y;
-        s2f += b * y;
+/// Residual sum of squares of the best `c + Σ pᵢ·gᵢ` fit to `f` over the terms of `basis`
+/// that `used` keeps, and `[c, p…]` (0 for the terms left out).
+fn linear_fit(f: &[f64], basis: &[Vec<f64>; 3], used: [bool; 3]) -> Option<(f64, [f64; 4])> {
+    let terms: Vec<usize> = (0..3).filter(|&j| used[j]).collect();
+    let k = terms.len() + 1;
+    let mut m = nalgebra::DMatrix::<f64>::zeros(k, k);
+    let mut rhs = nalgebra::DVector::<f64>::zeros(k);
+    let mut sff = 0.0;
+    let mut g = nalgebra::DVector::<f64>::zeros(k);
+    for (i, &y) in f.iter().enumerate() {
+        g[0] = 1.0;
+        for (slot, &j) in terms.iter().enumerate() {
+            g[slot + 1] = basis[j][i];
+        }
+        m.ger(1.0, &g, &g, 1.0);
+        rhs.axpy(y, &g, 1.0);
         sff += y * y;
     }
-    let m = nalgebra::Matrix3::new(n, s1, s2, s1, s11, s12, s2, s12, s22);
-    let rhs = nalgebra::Vector3::new(sf, s1f, s2f);
     let p = m.lu().solve(&rhs)?;
     let rss = sff - p.dot(&rhs);
-    Some((rss, [p[0], p[1], p[2]]))
+    let mut out = [p[0], 0.0, 0.0, 0.0];
+    for (slot, &j) in terms.iter().enumerate() {
+        out[j + 1] = p[slot + 1];
+    }
+    Some((rss, out))
+}
+
+/// The best fit with the glass's physics as constraints: the end is a step into darkness
+/// (`a ≥ 0`) and the taper's widening slows (`q ≤ 0`); a term whose free fit breaks its
+/// constraint is held at 0 (the step first, then the quadratic term).
+fn constrained_fit(f: &[f64], basis: &[Vec<f64>; 3]) -> Option<(f64, [f64; 4])> {
+    let mut used = [true; 3];
+    let mut fit = linear_fit(f, basis, used)?;
+    if fit.1[1] < 0.0 {
+        used[0] = false;
+        fit = linear_fit(f, basis, used)?;
+    }
+    if fit.1[3] > 0.0 {
+        used[2] = false;
+        fit = linear_fit(f, basis, used)?;
+        if used[0] && fit.1[1] < 0.0 {
+            used[0] = false;
+            fit = linear_fit(f, basis, used)?;
+        }
+    }
+    Some(fit)
 }
 
 /// The fitted end of the bar.
@@ -76,16 +104,17 @@ pub(super) fn fit_end(
         return None;
     }
     let f: Vec<f64> = samples.iter().map(|s| s.1).collect();
-    let mut g1 = vec![0.0; f.len()];
-    let mut g2 = vec![0.0; f.len()];
-    let mut score = |t0: f64, sigma: f64| -> Option<(f64, [f64; 3])> {
+    let mut basis: [Vec<f64>; 3] = std::array::from_fn(|_| vec![0.0; f.len()]);
+    let mut score = |t0: f64, sigma: f64| -> Option<(f64, [f64; 4])> {
         for (i, (t, _)) in samples.iter().enumerate() {
-            let z = (t - t0) / sigma;
-            let c = cdf(z);
-            g1[i] = c;
-            g2[i] = (t - t0) * c + sigma * pdf(z);
+            let u = t - t0;
+            let z = u / sigma;
+            let (c, d) = (cdf(z), pdf(z));
+            basis[0][i] = c;
+            basis[1][i] = u * c + sigma * d;
+            basis[2][i] = (u * u + sigma * sigma) * c + sigma * u * d;
         }
-        linear_fit(&f, &g1, &g2)
+        constrained_fit(&f, &basis)
     };
     let n = ((t_range[1] - t_range[0]) / step).ceil() as usize + 1;
     let mut best: Option<(f64, usize, f64, f64)> = None;
@@ -95,7 +124,7 @@ pub(super) fn fit_end(
             let Some((rss, p)) = score(t0, sigma) else {
                 continue;
             };
-            if p[1] + p[2] * sigma > 0.0 && best.is_none_or(|b| rss < b.0) {
+            if p[1] + (p[2] + p[3] * sigma) * sigma > 0.0 && best.is_none_or(|b| rss < b.0) {
                 best = Some((rss, i, sigma, p[1]));
             }
         }
@@ -131,23 +160,56 @@ mod tests {
         assert!((cdf(-2.0) - 0.022_750_132).abs() < 1e-6);
     }
 
-    #[test]
-    fn a_blurred_taper_s_end_is_found_where_it_is_not_at_its_half_maximum() {
-        let (t0, sigma, a, b) = (3.3, 6.0, 40.0, 9.0);
-        let samples: Vec<(f64, f64)> = (-40..60)
+    /// The sharp profile `c + a·H(u) + b·u·H(u) + q·u²·H(u)` blurred by σ, sampled at `t`.
+    fn blurred_taper(t0: f64, sigma: f64, [c, a, b, q]: [f64; 4]) -> Vec<(f64, f64)> {
+        (-40..80)
             .map(|i| {
                 let t = f64::from(i);
-                let z = (t - t0) / sigma;
-                (
-                    t,
-                    2.0 + a * cdf(z) + b * ((t - t0) * cdf(z) + sigma * pdf(z)),
-                )
+                let u = t - t0;
+                let z = u / sigma;
+                let (cz, dz) = (cdf(z), pdf(z));
+                let ramp = u * cz + sigma * dz;
+                let quad = (u * u + sigma * sigma) * cz + sigma * u * dz;
+                (t, c + a * cz + b * ramp + q * quad)
             })
-            .collect();
-        // A fine σ ladder: the ladder's step biases t0 (with 10 % steps the nearest σ, 5.7,
-        // puts it 0.5 px short here), and this test is about the model, not the ladder.
-        let sigmas: Vec<f64> = (0..120).map(|k| 0.7 * 1.02f64.powi(k)).collect();
-        let fit = fit_end(&samples, [-20.0, 20.0], 0.5, &sigmas).unwrap();
-        assert!((fit.t0 - t0).abs() < 0.3, "{fit:?}");
+            .collect()
+    }
+
+    /// A fine σ ladder: the ladder's step biases t0 (with 10 % steps the nearest σ, 5.7, puts
+    /// it 0.5 px short at σ = 6), and these tests are about the model, not the ladder.
+    fn fine_ladder() -> Vec<f64> {
+        (0..175).map(|k| 0.7 * 1.02f64.powi(k)).collect()
+    }
+
+    #[test]
+    fn a_blurred_taper_s_end_is_found_where_it_is_not_at_its_half_maximum() {
+        let samples = blurred_taper(3.3, 6.0, [2.0, 40.0, 9.0, 0.0]);
+        let fit = fit_end(&samples, [-20.0, 20.0], 0.25, &fine_ladder()).unwrap();
+        assert!((fit.t0 - 3.3).abs() < 0.3, "{fit:?}");
+    }
+
+    #[test]
+    fn a_slowing_taper_does_not_pull_a_blurred_end_inwards() {
+        // The glass widens ever more slowly (q < 0); a step-and-ramp model fitted to this put
+        // the end about 0.45·σ inwards.
+        for sigma in [4.0, 10.0, 16.0] {
+            let samples = blurred_taper(-2.0, sigma, [0.0, 30.0, 14.0, -0.08]);
+            let fit = fit_end(&samples, [-25.0, 25.0], 0.25, &fine_ladder()).unwrap();
+            assert!((fit.t0 + 2.0).abs() < 0.5, "σ {sigma}: {fit:?}");
+            assert!((fit.sigma - sigma).abs() < 0.1 * sigma, "σ {sigma}: {fit:?}");
+        }
+    }
+
+    #[test]
+    fn the_end_is_never_a_step_out_of_darkness() {
+        // Noise on a sharp end: free of constraints, a wide blur with a negative step and a
+        // steep ramp fitted a noisy profile better and put the end 15 px outwards.
+        let mut samples = blurred_taper(0.0, 1.0, [0.0, 200.0, 18.0, -0.02]);
+        for (i, s) in samples.iter_mut().enumerate() {
+            s.1 += [25.0, -30.0, 10.0, -5.0, 35.0, -20.0, 0.0][i % 7];
+        }
+        let fit = fit_end(&samples, [-25.0, 25.0], 0.25, &fine_ladder()).unwrap();
+        assert!(fit.step >= 0.0, "{fit:?}");
+        assert!(fit.t0.abs() < 1.5, "{fit:?}");
     }
 }
