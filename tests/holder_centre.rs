@@ -44,15 +44,49 @@ fn the_centre_is_within_100_um_on_the_other_generator() {
     }
 }
 
-/// A known failure: with only 3 markers in the mosaic, this scan's centre is 377 µm off.
+/// A known failure: with only 3 markers in the mosaic, this scan's centre was 377 µm off; its
+/// lines miss their centre by 52 µm RMS, so it is refused with that reason instead of trusted.
 #[test]
-#[ignore = "known failure: 377 µm off with 3 markers (measured 2026-12-17); needs more markers or the circle's known ring radius"]
-fn the_centre_is_within_100_um_on_a_three_marker_scan() {
+fn a_centre_whose_lines_disagree_is_refused_with_the_reason() {
     let s = synth_scan(&SynthLook::random(3), 3).unwrap();
     let scan = locate_holder(&s.tiles, s.um_per_px, &HolderParams::default()).unwrap();
-    let c = scan.centre.unwrap();
-    let e = error_um(c.centre_mm, s.holder_center_mm);
-    assert!(e <= 100.0, "{e:.1} µm off with {} markers", c.markers_used);
+    let reason = scan.centre.expect_err("a centre 377 µm off is not trusted");
+    assert!(reason.contains("µm RMS"), "{reason}");
+    assert!(reason.contains("markers disagree"), "{reason}");
+    let trusting = HolderParams {
+        max_centre_rms_um: 1e3,
+        ..HolderParams::default()
+    };
+    let c = locate_holder(&s.tiles, s.um_per_px, &trusting)
+        .unwrap()
+        .centre
+        .expect("the centre the lines give");
+    assert!(c.rms_um > 40.0, "{c:?}");
+}
+
+/// Over 40 scans of the other generator: how many give a centre, how many of those are within
+/// 100 µm, and that none more than 100 µm off is trusted. Not every scan gives a centre: marker
+/// recall on this generator is short of the target (see the README).
+#[test]
+fn no_centre_more_than_100_um_off_is_trusted_over_40_scans_of_the_other_generator() {
+    let (mut found, mut refused) = (0, Vec::new());
+    for seed in 0..40 {
+        let s = synth_scan(&SynthLook::random(seed), seed).unwrap();
+        let scan = locate_holder(&s.tiles, s.um_per_px, &HolderParams::default()).unwrap();
+        match scan.centre {
+            Ok(c) => {
+                let e = error_um(c.centre_mm, s.holder_center_mm);
+                assert!(e <= 100.0, "seed {seed}: {e:.1} µm off, trusted: {c:?}");
+                found += 1;
+            }
+            Err(reason) => refused.push(format!("seed {seed}: {reason}")),
+        }
+    }
+    println!(
+        "{found} of 40 centres found; refused:\n{}",
+        refused.join("\n")
+    );
+    assert!(found >= 28, "{found} of 40 found");
 }
 
 #[test]

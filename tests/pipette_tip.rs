@@ -35,7 +35,11 @@ fn the_locator_against_the_background_meets_the_targets_across_defocus() {
     assert!(study.all.median_px <= 5.0, "{study}");
     assert!(study.all.p95_px <= 15.0, "{study}");
     for band in &study.bands {
-        assert!(band.p95_px <= 15.0, "{:?} µm of defocus: {study}", band.defocus_um);
+        assert!(
+            band.p95_px <= 15.0,
+            "{:?} µm of defocus: {study}",
+            band.defocus_um
+        );
     }
 }
 

@@ -164,7 +164,8 @@ fn circle_end_sign(
 
 /// The holder centre (seed 000 eq. 10, w_i = 1) from the markers' orthogonal lines, dropping one
 /// at a time the line farthest from the centre while it is beyond `max_line_residual_um` or the
-/// centre lies behind its marker (against the circle end). `Err` says why there is no centre.
+/// centre lies behind its marker (against the circle end); refused when the lines left miss
+/// their centre by more than `max_centre_rms_um` RMS. `Err` says why there is no centre.
 pub fn locate_centre(
     markers: &[FoundMarker],
     params: &HolderParams,
@@ -195,10 +196,19 @@ pub fn locate_centre(
             continue;
         }
         let ss: f64 = lines.iter().map(|l| badness(l).powi(2)).sum();
+        let rms_um = (ss / lines.len() as f64).sqrt();
+        if rms_um > params.max_centre_rms_um {
+            return Err(format!(
+                "the {} markers' lines miss their common centre by {rms_um:.0} µm RMS (at most \
+                 {:.0} µm): the markers disagree; check the holder and the scan",
+                lines.len(),
+                params.max_centre_rms_um
+            ));
+        }
         return Ok(HolderCentre {
             centre_mm: centre,
             markers_used: lines.len(),
-            rms_um: (ss / lines.len() as f64).sqrt(),
+            rms_um,
         });
     }
 }

@@ -68,12 +68,19 @@ pub struct HolderParams {
     pub max_line_residual_um: f64,
     /// Fewest markers for a centre.
     pub min_markers: usize,
+    /// Largest RMS distance of the fitted lines from their centre, µm: beyond it the markers
+    /// disagree (a marker misread, or a mosaic torn by a bad registration) and the centre is
+    /// refused rather than trusted.
+    pub max_centre_rms_um: f64,
 }
 
 impl Default for HolderParams {
     /// Seed 000 III-C's marker (4 mm × 1 mm bars, 1 mm-radius circle), τ = 0.1, rotations
     /// 0:1:179°; our choices: a 20 µm/px mosaic, IoU 0.3, marker below 82 % of the resin,
-    /// corrections up to 300 µm, response ≥ 0.05, lines within 250 µm, at least 3 markers.
+    /// corrections up to 300 µm, response ≥ 0.05, lines within 250 µm, at least 3 markers,
+    /// lines at most 40 µm RMS from the centre (good scans: ≤ 18 µm on the stereoscope
+    /// renderer, ≤ 33 µm on the other generator; its three scans more than 100 µm off had
+    /// 52–67 µm, seeds 0–39 of `tests/holder_centre.rs`'s generator).
     fn default() -> Self {
         Self {
             analysis_um_per_px: 20.0,
@@ -88,6 +95,7 @@ impl Default for HolderParams {
             min_response: 0.05,
             max_line_residual_um: 250.0,
             min_markers: 3,
+            max_centre_rms_um: 40.0,
         }
     }
 }
@@ -106,6 +114,7 @@ impl HolderParams {
             && self.marker_ratio < 1.0
             && self.max_correction_um >= 0.0
             && self.max_line_residual_um > 0.0
+            && self.max_centre_rms_um > 0.0
             && self.min_markers >= 2
             && [
                 self.analysis_um_per_px,
@@ -113,6 +122,7 @@ impl HolderParams {
                 self.circle_radius_um,
                 self.max_correction_um,
                 self.max_line_residual_um,
+                self.max_centre_rms_um,
             ]
             .iter()
             .all(|v| v.is_finite() && *v < 1e6);

@@ -196,7 +196,10 @@ mod tests {
             let samples = blurred_taper(-2.0, sigma, [0.0, 30.0, 14.0, -0.08]);
             let fit = fit_end(&samples, [-25.0, 25.0], 0.25, &fine_ladder()).unwrap();
             assert!((fit.t0 + 2.0).abs() < 0.5, "σ {sigma}: {fit:?}");
-            assert!((fit.sigma - sigma).abs() < 0.1 * sigma, "σ {sigma}: {fit:?}");
+            assert!(
+                (fit.sigma - sigma).abs() < 0.1 * sigma,
+                "σ {sigma}: {fit:?}"
+            );
         }
     }
 
