@@ -86,7 +86,7 @@ fn no_centre_more_than_100_um_off_is_trusted_over_40_scans_of_the_other_generato
         "{found} of 40 centres found; refused:\n{}",
         refused.join("\n")
     );
-    assert!(found >= 28, "{found} of 40 found");
+    assert!(found >= 32, "{found} of 40 found");
 }
 
 #[test]

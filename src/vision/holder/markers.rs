@@ -76,6 +76,7 @@ impl MarkerTemplate {
                 4,
             )
             .op(OP)?;
+            let mask = pore_smoothing(&mask, params)?;
             let contour = largest_contour(&mask)?;
             let m = imgproc::moments(&contour, false).op(OP)?;
             area_px = m.m00;
@@ -162,7 +163,7 @@ pub struct FoundMarker {
 }
 
 /// The markers of the mosaic (seed 000 III-C): regions darker than `marker_ratio` of the local
-/// resin level (a grey closing wider than the marker), closed over the perforations; outer
+/// resin level (a grey closing wider than the marker), cleaned of its perforations; outer
 /// contours of about the template's area lying wholly inside the mosaic; accepted when the
 /// dissimilarity of eq. 9 is below τ; IoU NMS over their bounding boxes, most similar first.
 pub fn find_markers(
@@ -264,15 +265,24 @@ fn marker_mask(mosaic: &Mosaic, params: &HolderParams) -> Result<Mat, VisionErro
     .op(OP)?;
     let mut dark8 = Mat::default();
     dark.convert_to(&mut dark8, core::CV_8U, 1.0, 0.0).op(OP)?;
+    pore_smoothing(&dark8, params)
+}
+
+/// An opening then a closing by a disc a quarter of the bar's width: specks and dark
+/// perforations bulging past the marker's edge are removed first, then bright perforations
+/// are filled (closing first bridged a row of bulging holes into a band along the edge: the
+/// other generator's markers came out 3.5 % fat, and eq. 9 refused them). The template goes
+/// through it too, so the corners it rounds are rounded on both sides of eq. 9.
+fn pore_smoothing(mask: &Mat, params: &HolderParams) -> Result<Mat, VisionError> {
     let pores = odd((params.cross_width_um * 0.25 / params.analysis_um_per_px).ceil() as i32);
     let small =
         imgproc::get_structuring_element_def(imgproc::MORPH_ELLIPSE, Size::new(pores, pores))
             .op(OP)?;
-    let mut closed = Mat::default();
-    imgproc::morphology_ex_def(&dark8, &mut closed, imgproc::MORPH_CLOSE, &small).op(OP)?;
     let mut opened = Mat::default();
-    imgproc::morphology_ex_def(&closed, &mut opened, imgproc::MORPH_OPEN, &small).op(OP)?;
-    Ok(opened)
+    imgproc::morphology_ex_def(mask, &mut opened, imgproc::MORPH_OPEN, &small).op(OP)?;
+    let mut closed = Mat::default();
+    imgproc::morphology_ex_def(&opened, &mut closed, imgproc::MORPH_CLOSE, &small).op(OP)?;
+    Ok(closed)
 }
 
 fn odd(n: i32) -> i32 {

@@ -78,9 +78,9 @@ impl Default for HolderParams {
     /// Seed 000 III-C's marker (4 mm × 1 mm bars, 1 mm-radius circle), τ = 0.1, rotations
     /// 0:1:179°; our choices: a 20 µm/px mosaic, IoU 0.3, marker below 82 % of the resin,
     /// corrections up to 300 µm, response ≥ 0.05, lines within 250 µm, at least 3 markers,
-    /// lines at most 40 µm RMS from the centre (good scans: ≤ 18 µm on the stereoscope
-    /// renderer, ≤ 33 µm on the other generator; its three scans more than 100 µm off had
-    /// 52–67 µm, seeds 0–39 of `tests/holder_centre.rs`'s generator).
+    /// lines at most 40 µm RMS from the centre (good scans: ≤ 26 µm on the stereoscope
+    /// renderer, ≤ 33 µm on the other generator, seeds 0–39; the three of those that were
+    /// 105–377 µm off had 52–67 µm).
     fn default() -> Self {
         Self {
             analysis_um_per_px: 20.0,
