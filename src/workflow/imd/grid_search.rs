@@ -109,7 +109,8 @@ fn within_limits(target: [f64; 3], limits: &[AxisLimits; 3]) -> [f64; 3] {
     std::array::from_fn(|i| target[i].clamp(limits[i].min_um, limits[i].max_um))
 }
 
-/// The grid search of seed 000 III-C. `on_tile` sees every tile as it is taken (row, col).
+/// The grid search of seed 000 III-C, in serpentine order from the corner nearest the stage's
+/// start. `on_tile` sees every tile as it is taken (row, col).
 pub fn grid_search(
     stage: &mut dyn Manipulator,
     stereoscope: &mut dyn Camera,
@@ -134,19 +135,33 @@ pub fn grid_search(
         0.0
     };
     let half = (n as f64 - 1.0) / 2.0;
+    let view_of = |row: usize, col: usize| {
+        [
+            middle[0] + (col as f64 - half) * step,
+            middle[1] + (row as f64 - half) * step,
+        ]
+    };
+    // The serpentine starts at the corner the stage reaches first (each axis moves on its own,
+    // so the longer axis decides); it then ends at the opposite corner, the one nearest the
+    // holder centre, from where centering's last move is shortest.
+    let reach = |[x, y]: [f64; 2]| x.abs().max(y.abs());
+    let corners = [(0, 0), (0, n - 1), (n - 1, 0), (n - 1, n - 1)];
+    let (first_row, first_col) = corners
+        .into_iter()
+        .min_by(|a, b| reach(view_of(a.0, a.1)).total_cmp(&reach(view_of(b.0, b.1))))
+        .unwrap_or((0, 0));
+    let from = |first: usize, i: usize| if first == 0 { i } else { n - 1 - i };
     let mut tiles = Vec::with_capacity(n * n);
     let mut tile_stage_um = Vec::with_capacity(n * n);
     let mut last_ms = first.timestamp_ms;
-    for row in 0..n {
+    for i in 0..n {
+        let row = from(first_row, i);
         for k in 0..n {
-            let col = if row % 2 == 0 { k } else { n - 1 - k };
+            let col = from(first_col, if i % 2 == 0 { k } else { n - 1 - k });
             if cancel.is_cancelled() {
                 return Err(DeviceError::cancelled(stereoscope.name(), "grid search").into());
             }
-            let view = [
-                middle[0] + (col as f64 - half) * step,
-                middle[1] + (row as f64 - half) * step,
-            ];
+            let view = view_of(row, col);
             let wanted = stage_um_for_view(start_um, table_mm_per_stage_um, view)?;
             let target = within_limits(wanted, &stage.limits_um());
             let view = if target == wanted {
