@@ -59,23 +59,7 @@ pub struct GelSighting {
 
 /// Find the gel in an 8-bit BGR frame (seed 000 III-D); `Ok(None)` when no region fits.
 pub fn locate_gel(image: &Mat, params: &GelParams) -> Result<Option<GelSighting>, VisionError> {
-    if image.typ() != core::CV_8UC3 || image.empty() {
-        return Err(VisionError::InvalidImage {
-            op: OP,
-            reason: format!("expected 8-bit 3-channel BGR, got type {}", image.typ()),
-        });
-    }
-    let ok = params.um_per_px > 0.0
-        && params.diameter_um > 0.0
-        && (0.0..1.0).contains(&params.diameter_tolerance)
-        && params.um_per_px.is_finite()
-        && params.diameter_um.is_finite();
-    if !ok {
-        return Err(VisionError::InvalidParams {
-            op: OP,
-            reason: format!("{params:?}: pixel size and diameter must be finite and > 0"),
-        });
-    }
+    check(image, params)?;
     let (smooth, upper) = smooth_green(image)?;
     let lower = otsu_threshold(&histogram(&smooth)?, 0, upper);
     let r_expected = params.diameter_um / 2.0 / params.um_per_px;
@@ -97,6 +81,47 @@ pub fn locate_gel(image: &Mat, params: &GelParams) -> Result<Option<GelSighting>
         }
     }
     Ok(best)
+}
+
+/// Find the holder's cavity in an 8-bit BGR frame (seed 000 III-C: the 7 mm cylindrical cavity
+/// at the holder's centre), `params.diameter_um` its diameter: the region at or below the
+/// first Otsu level of the green channel (the wall, the medium and, when the resin fills
+/// little of the view, the gel's surround) whose border away from the frame's edge fits a
+/// circle of the cavity's size; `Ok(None)` when no region fits.
+pub fn locate_cavity(image: &Mat, params: &GelParams) -> Result<Option<GelSighting>, VisionError> {
+    check(image, params)?;
+    let (smooth, upper) = smooth_green(image)?;
+    let mut mask = Mat::default();
+    let (lo, hi) = (Scalar::all(0.0), Scalar::all(f64::from(upper)));
+    core::in_range(&smooth, &lo, &hi, &mut mask).op(OP)?;
+    let r_expected = params.diameter_um / 2.0 / params.um_per_px;
+    let found = circular_regions(&mask, r_expected, params)?;
+    Ok(found.into_iter().min_by(|a, b| {
+        (a.radius_px - r_expected)
+            .abs()
+            .total_cmp(&(b.radius_px - r_expected).abs())
+    }))
+}
+
+fn check(image: &Mat, params: &GelParams) -> Result<(), VisionError> {
+    if image.typ() != core::CV_8UC3 || image.empty() {
+        return Err(VisionError::InvalidImage {
+            op: OP,
+            reason: format!("expected 8-bit 3-channel BGR, got type {}", image.typ()),
+        });
+    }
+    let ok = params.um_per_px > 0.0
+        && params.diameter_um > 0.0
+        && (0.0..1.0).contains(&params.diameter_tolerance)
+        && params.um_per_px.is_finite()
+        && params.diameter_um.is_finite();
+    if !ok {
+        return Err(VisionError::InvalidParams {
+            op: OP,
+            reason: format!("{params:?}: pixel size and diameter must be finite and > 0"),
+        });
+    }
+    Ok(())
 }
 
 /// The smoothed green channel of an 8-bit BGR frame and its Otsu level (between resin and the
@@ -259,6 +284,31 @@ mod tests {
             (span_px - truth_px).abs() < 6.0,
             "{span_px:.1} px against {truth_px:.1} px"
         );
+    }
+
+    #[test]
+    fn the_cavity_is_found_around_the_holder_centre() {
+        let model = StereoscopeModel::default();
+        let holder = SampleHolder::default();
+        let params = GelParams {
+            diameter_um: holder.cavity_diameter_mm * 1e3,
+            diameter_tolerance: 0.15,
+            ..GelParams::default()
+        };
+        let r_true = holder.cavity_diameter_mm / 2.0 * 1e3 / model.um_per_px;
+        for centre in [[0.0, 0.0], [0.15, -0.1], [0.4, -0.3], [-0.25, 0.2]] {
+            let image =
+                render_stereoscope(&model, &holder, [centre[0], centre[1], 80.0], 80.0, 5).unwrap();
+            let truth = model.px_from_table_mm(centre);
+            let found = locate_cavity(&image, &params)
+                .unwrap()
+                .unwrap_or_else(|| panic!("no cavity with the holder at {centre:?}"));
+            let err = (found.centre_px[0] - truth[0]).hypot(found.centre_px[1] - truth[1]);
+            assert!(err < 2.0, "{centre:?}: {found:?} against {truth:?}");
+            assert!((found.radius_px - r_true).abs() < 3.0, "{found:?}");
+        }
+        let resin = render_stereoscope(&model, &holder, [-9.0, 0.0, 80.0], 80.0, 1).unwrap();
+        assert_eq!(locate_cavity(&resin, &params).unwrap(), None);
     }
 
     #[test]

@@ -4,20 +4,44 @@
 //! (a 1.5 mm probe seen by the context cameras, a few per cent off): the registration placed
 //! every tile where the stage really put it, so an affine fit of the registered tile centres
 //! against the stage positions they were taken at (eq. 6's cumulative transforms read as a
-//! calibration) maps the found centre back to stage µm.
+//! calibration) maps the found centre back to stage µm. Our step beyond the seed: the holder's
+//! 7 mm cavity is at its centre, and once the markers' centre is on the axis the cavity's rim is
+//! in view; its fitted circle gives a last, small correction (the markers' lines leave the
+//! centre about 20 µm off, the rim's circle a few µm).
 
 use super::grid_search::{GridSearchError, GridSearchOutcome, GridSearchSettings, grid_search};
 use crate::devices::{Camera, DeviceError, Manipulator, MoveSpeed};
 use crate::tasks::Cancel;
+use crate::vision::VisionError;
+use crate::vision::gel::{GelParams, GelSighting, locate_cavity};
 use crate::vision::holder::HolderScan;
 use nalgebra::{DMatrix, DVector, Matrix2, Vector2};
 use opencv::core::Mat;
+use opencv::prelude::*;
 
 /// How the holder is centred.
-#[derive(Clone, Debug, Default, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct CenteringSettings {
     /// The grid search (5 × 5 over 1.1 cm).
     pub search: GridSearchSettings,
+    /// The holder's central cavity, diameter µm (seed 000 III-C: 7 mm): after the move onto the
+    /// markers' centre, the cavity's rim is fitted in the view and a last move puts the
+    /// cavity's centre on the axis; `None` = the markers' centre only.
+    pub cavity_diameter_um: Option<f64>,
+    /// Largest last move the cavity may ask for, µm: beyond it the cavity and the markers
+    /// disagree, and the markers' centre is kept.
+    pub max_cavity_correction_um: f64,
+}
+
+impl Default for CenteringSettings {
+    /// Seed 000's 5 × 5 grid search, then the 7 mm cavity's rim, corrections up to 300 µm.
+    fn default() -> Self {
+        Self {
+            search: GridSearchSettings::default(),
+            cavity_diameter_um: Some(7_000.0),
+            max_cavity_correction_um: 300.0,
+        }
+    }
 }
 
 /// The scan's own stage mapping: registered tile centre (scan frame, mm) = `matrix` · stage
@@ -62,10 +86,25 @@ pub struct CenteringOutcome {
     pub fit: ScanFit,
     /// Where the stage was sent, µm.
     pub stage_um: [f64; 3],
+    /// The last move the cavity's rim asked for (scan frame, µm), when the cavity was found;
+    /// `applied` false when it was beyond `max_cavity_correction_um`.
+    pub cavity_correction: Option<CavityCorrection>,
     /// The stereoscope's view after the final move (the holder's centre, its cavity and gel).
     pub centred_view: Mat,
     /// Rig time from the first stereoscope frame to the view after the final move, s.
     pub rig_time_s: f64,
+}
+
+/// The cavity's rim against the markers' centre (seed 000 III-C's holder: the cavity is at the
+/// holder's centre).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CavityCorrection {
+    /// The cavity's centre minus the markers' centre, scan frame, µm.
+    pub offset_um: [f64; 2],
+    /// The cavity circle in the view after the markers' move.
+    pub cavity: GelSighting,
+    /// Whether the last move was made.
+    pub applied: bool,
 }
 
 /// Centering failed; the stage is at rest.
@@ -83,6 +122,9 @@ pub enum CenteringError {
     /// The final move failed, or Stop was pressed during it.
     #[error(transparent)]
     Device(#[from] DeviceError),
+    /// The cavity's rim could not be looked for in the centred view.
+    #[error("centering: {0}")]
+    Vision(#[from] VisionError),
 }
 
 /// Centre the holder under the stereoscope (seed 000 III-C): grid search, holder centre, and the
@@ -112,9 +154,40 @@ pub fn centre_holder(
     })?;
     let fit = fit_scan(&search).ok_or(CenteringError::NoFit)?;
     let xy = fit.stage_um_for(centre_mm).ok_or(CenteringError::NoFit)?;
-    let stage_um = [xy[0], xy[1], search.start_um[2]];
+    let mut stage_um = [xy[0], xy[1], search.start_um[2]];
     stage.move_to_um(stage_um, MoveSpeed::Fast, cancel)?;
-    let view = stereoscope.grab()?;
+    let mut view = stereoscope.grab()?;
+    let mut cavity_correction = None;
+    if let Some(diameter_um) = settings.cavity_diameter_um {
+        let params = GelParams {
+            um_per_px: settings.search.edge.um_per_px,
+            diameter_um,
+            diameter_tolerance: CAVITY_TOLERANCE,
+            ..GelParams::default()
+        };
+        if let Some(cavity) = locate_cavity(&view.image, &params)? {
+            let (w, h) = (view.image.cols(), view.image.rows());
+            let s = params.um_per_px;
+            let offset_um = [
+                (cavity.centre_px[0] - 0.5 * f64::from(w - 1)) * s,
+                (cavity.centre_px[1] - 0.5 * f64::from(h - 1)) * s,
+            ];
+            let applied = offset_um[0].hypot(offset_um[1]) <= settings.max_cavity_correction_um;
+            if applied {
+                let here = fit.scan_mm_at([stage_um[0], stage_um[1]]);
+                let to = [here[0] + offset_um[0] * 1e-3, here[1] + offset_um[1] * 1e-3];
+                let xy = fit.stage_um_for(to).ok_or(CenteringError::NoFit)?;
+                stage_um = [xy[0], xy[1], stage_um[2]];
+                stage.move_to_um(stage_um, MoveSpeed::Fast, cancel)?;
+                view = stereoscope.grab()?;
+            }
+            cavity_correction = Some(CavityCorrection {
+                offset_um,
+                cavity,
+                applied,
+            });
+        }
+    }
     Ok(CenteringOutcome {
         rig_time_s: (view.timestamp_ms - search.started_ms) / 1e3,
         centred_view: view.image,
@@ -122,8 +195,12 @@ pub fn centre_holder(
         centre_mm,
         fit,
         stage_um,
+        cavity_correction,
     })
 }
+
+/// Largest relative difference of the fitted cavity diameter from the expected one.
+const CAVITY_TOLERANCE: f64 = 0.15;
 
 /// The least-squares affine map from the stage positions of the tiles to their registered
 /// centres (six unknowns, two equations a tile); `None` with fewer than three tiles or when

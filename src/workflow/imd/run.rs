@@ -365,8 +365,19 @@ impl Run<'_, '_> {
             &mut |scan| watch.borrow_mut().stitched(scan),
         );
         let centering = self.end(ImdPhase::Centering, r, |o| {
+            let cavity = match &o.cavity_correction {
+                Some(c) if c.applied => format!(
+                    "; the cavity's rim moved it ({:.0}, {:.0}) µm",
+                    c.offset_um[0], c.offset_um[1]
+                ),
+                Some(c) => format!(
+                    "; the cavity's rim, ({:.0}, {:.0}) µm away, disagrees and was not followed",
+                    c.offset_um[0], c.offset_um[1]
+                ),
+                None => "; no cavity rim in view".to_string(),
+            };
             format!(
-                "holder centre at stage ({:.0}, {:.0}) µm from {} markers",
+                "holder centre at stage ({:.0}, {:.0}) µm from {} markers{cavity}",
                 o.stage_um[0],
                 o.stage_um[1],
                 o.search.centre().map_or(0, |c| c.markers_used)
