@@ -32,52 +32,60 @@ fn cdf(z: f64) -> f64 {
     }
 }
 
+/// The three blurred terms of the model at `u = t − t0`: step `Φ(z)`, ramp `u·Φ(z) + σ·φ(z)`
+/// and quadratic ramp `(u² + σ²)·Φ(z) + σ·u·φ(z)`, `z = u/σ`.
+fn blurred_terms(u: f64, sigma: f64) -> [f64; 3] {
+    let z = u / sigma;
+    let (c, d) = (cdf(z), pdf(z));
+    [
+        c,
+        u * c + sigma * d,
+        (u * u + sigma * sigma) * c + sigma * u * d,
+    ]
+}
+
 /// Residual sum of squares of the best `c + Σ pᵢ·gᵢ` fit to `f` over the terms of `basis`
-/// that `used` keeps, and `[c, p…]` (0 for the terms left out).
-fn linear_fit(f: &[f64], basis: &[Vec<f64>; 3], used: [bool; 3]) -> Option<(f64, [f64; 4])> {
-    let terms: Vec<usize> = (0..3).filter(|&j| used[j]).collect();
-    let k = terms.len() + 1;
-    let mut m = nalgebra::DMatrix::<f64>::zeros(k, k);
-    let mut rhs = nalgebra::DVector::<f64>::zeros(k);
+/// that `used` keeps, and `[c, p…]` (0 for the terms left out: their rows of the normal
+/// equations are the identity's).
+fn linear_fit(f: &[f64], basis: &[[f64; 3]], used: [bool; 3]) -> Option<(f64, [f64; 4])> {
+    let mut m = nalgebra::Matrix4::<f64>::zeros();
+    let mut rhs = nalgebra::Vector4::<f64>::zeros();
     let mut sff = 0.0;
-    let mut g = nalgebra::DVector::<f64>::zeros(k);
-    for (i, &y) in f.iter().enumerate() {
-        g[0] = 1.0;
-        for (slot, &j) in terms.iter().enumerate() {
-            g[slot + 1] = basis[j][i];
-        }
+    for (g, &y) in basis.iter().zip(f) {
+        let g = nalgebra::Vector4::new(
+            1.0,
+            if used[0] { g[0] } else { 0.0 },
+            if used[1] { g[1] } else { 0.0 },
+            if used[2] { g[2] } else { 0.0 },
+        );
         m.ger(1.0, &g, &g, 1.0);
         rhs.axpy(y, &g, 1.0);
         sff += y * y;
     }
+    for (j, _) in used.iter().enumerate().filter(|(_, u)| !**u) {
+        m[(j + 1, j + 1)] = 1.0;
+    }
     let p = m.lu().solve(&rhs)?;
     let rss = sff - p.dot(&rhs);
-    let mut out = [p[0], 0.0, 0.0, 0.0];
-    for (slot, &j) in terms.iter().enumerate() {
-        out[j + 1] = p[slot + 1];
-    }
-    Some((rss, out))
+    Some((rss, [p[0], p[1], p[2], p[3]]))
 }
 
 /// The best fit with the glass's physics as constraints: the end is a step into darkness
-/// (`a ≥ 0`) and the taper's widening slows (`q ≤ 0`); a term whose free fit breaks its
-/// constraint is held at 0 (the step first, then the quadratic term).
-fn constrained_fit(f: &[f64], basis: &[Vec<f64>; 3]) -> Option<(f64, [f64; 4])> {
+/// (`a ≥ 0`) and the taper's widening slows (`q ≤ 0`); while a term's fit breaks its
+/// constraint it is held at 0 and the rest refitted (the step first, then the quadratic term).
+fn constrained_fit(f: &[f64], basis: &[[f64; 3]]) -> Option<(f64, [f64; 4])> {
     let mut used = [true; 3];
-    let mut fit = linear_fit(f, basis, used)?;
-    if fit.1[1] < 0.0 {
-        used[0] = false;
-        fit = linear_fit(f, basis, used)?;
-    }
-    if fit.1[3] > 0.0 {
-        used[2] = false;
-        fit = linear_fit(f, basis, used)?;
-        if used[0] && fit.1[1] < 0.0 {
-            used[0] = false;
-            fit = linear_fit(f, basis, used)?;
+    loop {
+        let fit = linear_fit(f, basis, used)?;
+        let p = fit.1;
+        let broken = [(0, p[1] < 0.0), (2, p[3] > 0.0)]
+            .into_iter()
+            .find(|&(j, breaks)| used[j] && breaks);
+        match broken {
+            Some((j, _)) => used[j] = false,
+            None => return Some(fit),
         }
     }
-    Some(fit)
 }
 
 /// The fitted end of the bar.
@@ -104,15 +112,10 @@ pub(super) fn fit_end(
         return None;
     }
     let f: Vec<f64> = samples.iter().map(|s| s.1).collect();
-    let mut basis: [Vec<f64>; 3] = std::array::from_fn(|_| vec![0.0; f.len()]);
+    let mut basis = vec![[0.0; 3]; f.len()];
     let mut score = |t0: f64, sigma: f64| -> Option<(f64, [f64; 4])> {
-        for (i, (t, _)) in samples.iter().enumerate() {
-            let u = t - t0;
-            let z = u / sigma;
-            let (c, d) = (cdf(z), pdf(z));
-            basis[0][i] = c;
-            basis[1][i] = u * c + sigma * d;
-            basis[2][i] = (u * u + sigma * sigma) * c + sigma * u * d;
+        for (g, (t, _)) in basis.iter_mut().zip(samples) {
+            *g = blurred_terms(t - t0, sigma);
         }
         constrained_fit(&f, &basis)
     };
@@ -165,12 +168,8 @@ mod tests {
         (-40..80)
             .map(|i| {
                 let t = f64::from(i);
-                let u = t - t0;
-                let z = u / sigma;
-                let (cz, dz) = (cdf(z), pdf(z));
-                let ramp = u * cz + sigma * dz;
-                let quad = (u * u + sigma * sigma) * cz + sigma * u * dz;
-                (t, c + a * cz + b * ramp + q * quad)
+                let [step, ramp, quad] = blurred_terms(t - t0, sigma);
+                (t, c + a * step + b * ramp + q * quad)
             })
             .collect()
     }
