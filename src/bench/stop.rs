@@ -37,8 +37,13 @@ trait Subject {
     fn wait(&mut self, cancel: &Cancel) -> Result<(), DeviceError>;
     /// The position the driver reads, µm per axis.
     fn read_um(&mut self) -> Result<Vec<f64>, DeviceError>;
+    /// Where the started move began and where it was going, µm per axis.
+    fn started_move(&self) -> (&[f64], &[f64]);
     /// `halted` (as read) is short of the started move's target.
-    fn halted_short(&self, halted: &[f64]) -> bool;
+    fn halted_short(&self, halted: &[f64]) -> bool {
+        let (start, target) = self.started_move();
+        halted.len() == start.len() && short_of(start, halted, target)
+    }
 }
 
 /// A target 2–5 mm from `from` on each axis, the direction random but kept 1 mm inside `limits`.
@@ -64,12 +69,10 @@ fn random_target<const N: usize>(
 
 /// True when `halted` is short of `target`: on the way on every axis (an axis moves on its
 /// own and may already be there) and more than 1 µm short on at least one.
-fn short_of<const N: usize>(start: [f64; N], halted: [f64; N], target: [f64; N]) -> bool {
-    let on_the_way = (0..N).all(|i| {
-        let (lo, hi) = (start[i].min(target[i]), start[i].max(target[i]));
-        (lo - 0.1..=hi + 0.1).contains(&halted[i])
-    });
-    on_the_way && (0..N).any(|i| (target[i] - halted[i]).abs() > 1.0)
+fn short_of(start: &[f64], halted: &[f64], target: &[f64]) -> bool {
+    let axes = || start.iter().zip(halted).zip(target);
+    let on_the_way = axes().all(|((&s, &h), &t)| (s.min(t) - 0.1..=s.max(t) + 0.1).contains(&h));
+    on_the_way && axes().any(|((_, &h), &t)| (t - h).abs() > 1.0)
 }
 
 struct Needle {
@@ -99,10 +102,8 @@ impl Subject for Needle {
     fn read_um(&mut self) -> Result<Vec<f64>, DeviceError> {
         Ok(self.driver.position_um()?.to_vec())
     }
-    fn halted_short(&self, halted: &[f64]) -> bool {
-        halted
-            .try_into()
-            .is_ok_and(|h| short_of(self.start, h, self.target))
+    fn started_move(&self) -> (&[f64], &[f64]) {
+        (&self.start, &self.target)
     }
 }
 
@@ -133,10 +134,8 @@ impl Subject for Stage {
     fn read_um(&mut self) -> Result<Vec<f64>, DeviceError> {
         Ok(self.driver.position_um()?.to_vec())
     }
-    fn halted_short(&self, halted: &[f64]) -> bool {
-        halted
-            .try_into()
-            .is_ok_and(|h| short_of(self.start, h, self.target))
+    fn started_move(&self) -> (&[f64], &[f64]) {
+        (&self.start, &self.target)
     }
 }
 

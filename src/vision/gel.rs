@@ -62,25 +62,12 @@ pub fn locate_gel(image: &Mat, params: &GelParams) -> Result<Option<GelSighting>
     check(image, params)?;
     let (smooth, upper) = smooth_green(image)?;
     let lower = otsu_threshold(&histogram(&smooth)?, 0, upper);
-    let r_expected = params.diameter_um / 2.0 / params.um_per_px;
-    let mut best: Option<GelSighting> = None;
-    for (from, to) in [(upper, 255), (lower, upper)] {
-        let mut mask = Mat::default();
-        let (lo, hi) = (
-            Scalar::all(f64::from(from) + 1.0),
-            Scalar::all(f64::from(to)),
-        );
-        core::in_range(&smooth, &lo, &hi, &mut mask).op(OP)?;
-        for c in circular_regions(&mask, r_expected, params)? {
-            let nearer = best.is_none_or(|b| {
-                (c.radius_px - r_expected).abs() < (b.radius_px - r_expected).abs()
-            });
-            if nearer {
-                best = Some(c);
-            }
-        }
-    }
-    Ok(best)
+    let (upper, lower) = (f64::from(upper), f64::from(lower));
+    nearest_circle(
+        &smooth,
+        &[(upper + 1.0, 255.0), (lower + 1.0, upper)],
+        params,
+    )
 }
 
 /// Find the holder's cavity in an 8-bit BGR frame (seed 000 III-C: the 7 mm cylindrical cavity
@@ -91,16 +78,26 @@ pub fn locate_gel(image: &Mat, params: &GelParams) -> Result<Option<GelSighting>
 pub fn locate_cavity(image: &Mat, params: &GelParams) -> Result<Option<GelSighting>, VisionError> {
     check(image, params)?;
     let (smooth, upper) = smooth_green(image)?;
-    let mut mask = Mat::default();
-    let (lo, hi) = (Scalar::all(0.0), Scalar::all(f64::from(upper)));
-    core::in_range(&smooth, &lo, &hi, &mut mask).op(OP)?;
+    nearest_circle(&smooth, &[(0.0, f64::from(upper))], params)
+}
+
+/// Of the [`circular_regions`] of `smooth` within each of `levels` (inclusive gray ranges, in
+/// order), the one whose radius is nearest `params.diameter_um` (the first of equals).
+fn nearest_circle(
+    smooth: &Mat,
+    levels: &[(f64, f64)],
+    params: &GelParams,
+) -> Result<Option<GelSighting>, VisionError> {
     let r_expected = params.diameter_um / 2.0 / params.um_per_px;
-    let found = circular_regions(&mask, r_expected, params)?;
-    Ok(found.into_iter().min_by(|a, b| {
-        (a.radius_px - r_expected)
-            .abs()
-            .total_cmp(&(b.radius_px - r_expected).abs())
-    }))
+    let mut found = Vec::new();
+    for &(from, to) in levels {
+        let mut mask = Mat::default();
+        let (lo, hi) = (Scalar::all(from), Scalar::all(to));
+        core::in_range(smooth, &lo, &hi, &mut mask).op(OP)?;
+        found.extend(circular_regions(&mask, r_expected, params)?);
+    }
+    let off = |c: &GelSighting| (c.radius_px - r_expected).abs();
+    Ok(found.into_iter().min_by(|a, b| off(a).total_cmp(&off(b))))
 }
 
 fn check(image: &Mat, params: &GelParams) -> Result<(), VisionError> {

@@ -157,36 +157,17 @@ pub fn centre_holder(
     let mut stage_um = [xy[0], xy[1], search.start_um[2]];
     stage.move_to_um(stage_um, MoveSpeed::Fast, cancel)?;
     let mut view = stereoscope.grab()?;
-    let mut cavity_correction = None;
-    if let Some(diameter_um) = settings.cavity_diameter_um {
-        let params = GelParams {
-            um_per_px: settings.search.edge.um_per_px,
-            diameter_um,
-            diameter_tolerance: CAVITY_TOLERANCE,
-            ..GelParams::default()
-        };
-        if let Some(cavity) = locate_cavity(&view.image, &params)? {
-            let (w, h) = (view.image.cols(), view.image.rows());
-            let s = params.um_per_px;
-            let offset_um = [
-                (cavity.centre_px[0] - 0.5 * f64::from(w - 1)) * s,
-                (cavity.centre_px[1] - 0.5 * f64::from(h - 1)) * s,
-            ];
-            let applied = offset_um[0].hypot(offset_um[1]) <= settings.max_cavity_correction_um;
-            if applied {
-                let here = fit.scan_mm_at([stage_um[0], stage_um[1]]);
-                let to = [here[0] + offset_um[0] * 1e-3, here[1] + offset_um[1] * 1e-3];
-                let xy = fit.stage_um_for(to).ok_or(CenteringError::NoFit)?;
-                stage_um = [xy[0], xy[1], stage_um[2]];
-                stage.move_to_um(stage_um, MoveSpeed::Fast, cancel)?;
-                view = stereoscope.grab()?;
-            }
-            cavity_correction = Some(CavityCorrection {
-                offset_um,
-                cavity,
-                applied,
-            });
-        }
+    let cavity_correction = look_at_cavity(&view.image, settings)?;
+    if let Some(c) = cavity_correction.filter(|c| c.applied) {
+        let here = fit.scan_mm_at([stage_um[0], stage_um[1]]);
+        let to = [
+            here[0] + c.offset_um[0] * 1e-3,
+            here[1] + c.offset_um[1] * 1e-3,
+        ];
+        let xy = fit.stage_um_for(to).ok_or(CenteringError::NoFit)?;
+        stage_um = [xy[0], xy[1], stage_um[2]];
+        stage.move_to_um(stage_um, MoveSpeed::Fast, cancel)?;
+        view = stereoscope.grab()?;
     }
     Ok(CenteringOutcome {
         rig_time_s: (view.timestamp_ms - search.started_ms) / 1e3,
@@ -201,6 +182,38 @@ pub fn centre_holder(
 
 /// Largest relative difference of the fitted cavity diameter from the expected one.
 const CAVITY_TOLERANCE: f64 = 0.15;
+
+/// The cavity's rim in the `view` taken with the markers' centre on the axis: how far its
+/// centre lies from the image centre, and whether that is within the settings' last move;
+/// `None` when the settings look for no cavity or none is seen.
+fn look_at_cavity(
+    view: &Mat,
+    settings: &CenteringSettings,
+) -> Result<Option<CavityCorrection>, VisionError> {
+    let Some(diameter_um) = settings.cavity_diameter_um else {
+        return Ok(None);
+    };
+    let params = GelParams {
+        um_per_px: settings.search.edge.um_per_px,
+        diameter_um,
+        diameter_tolerance: CAVITY_TOLERANCE,
+        ..GelParams::default()
+    };
+    let Some(cavity) = locate_cavity(view, &params)? else {
+        return Ok(None);
+    };
+    let (w, h) = (view.cols(), view.rows());
+    let s = params.um_per_px;
+    let offset_um = [
+        (cavity.centre_px[0] - 0.5 * f64::from(w - 1)) * s,
+        (cavity.centre_px[1] - 0.5 * f64::from(h - 1)) * s,
+    ];
+    Ok(Some(CavityCorrection {
+        offset_um,
+        cavity,
+        applied: offset_um[0].hypot(offset_um[1]) <= settings.max_cavity_correction_um,
+    }))
+}
 
 /// The least-squares affine map from the stage positions of the tiles to their registered
 /// centres (six unknowns, two equations a tile); `None` with fewer than three tiles or when

@@ -116,6 +116,15 @@ mod tests {
         frames: u32,
     }
 
+    impl Paced {
+        fn every(period_ms: f64) -> Self {
+            Self {
+                period_ms,
+                frames: 0,
+            }
+        }
+    }
+
     impl Camera for Paced {
         fn name(&self) -> &str {
             "paced camera"
@@ -151,10 +160,7 @@ mod tests {
 
     #[test]
     fn a_fast_camera_that_fills_max_frames_before_the_window_still_gives_a_tip() {
-        let mut camera = Paced {
-            period_ms: 10.0,
-            frames: 0,
-        };
+        let mut camera = Paced::every(10.0);
         let settings = TipSettings::default();
         let tip = locate_tip(&mut camera, &mut Always(true), &settings, &Cancel::never()).unwrap();
         assert_eq!(tip.tip_px, [10.0, 20.0]);
@@ -163,10 +169,7 @@ mod tests {
 
     #[test]
     fn too_few_sightings_say_how_many_were_needed() {
-        let mut camera = Paced {
-            period_ms: 66.7,
-            frames: 0,
-        };
+        let mut camera = Paced::every(66.7);
         let settings = TipSettings::default();
         let error = locate_tip(&mut camera, &mut Always(false), &settings, &Cancel::never());
         let text = error.unwrap_err().to_string();
