@@ -40,82 +40,108 @@ pub enum BackgroundRule {
     DarkEnvelope,
 }
 
-/// Smooth background estimate of `gray`: the `rule` over a window of `window_px` (removes
-/// anything smaller than the window), then a Gaussian of `sigma_px`. Computed on a copy shrunk
-/// so the window is ~31 px, then enlarged.
-pub fn estimate_background(
-    gray: &Mat,
+/// The frame shrunk once so the background window is [`BACKGROUND_WINDOW_PX`] px, from which
+/// every [`BackgroundRule`]'s estimate is made (speed step, issue 13: one area shrink per
+/// frame, not one per rule).
+pub struct BackgroundSource {
+    small: Mat,
+    size: Size,
     window_px: f64,
     sigma_px: f64,
-    rule: BackgroundRule,
-) -> Result<Mat, VisionError> {
-    const OP: &str = "background estimate";
-    let (w, h) = (gray.cols(), gray.rows());
-    let shrink = (window_px / 31.0).max(1.0);
-    let small_size = Size::new(
-        ((f64::from(w) / shrink).round() as i32).max(1),
-        ((f64::from(h) / shrink).round() as i32).max(1),
-    );
-    let mut small = Mat::default();
-    imgproc::resize(gray, &mut small, small_size, 0.0, 0.0, imgproc::INTER_AREA).op(OP)?;
-    let largest_odd = |n: f64, limit: i32| {
-        let k = (n.round() as i32).min(limit).max(1);
-        if k % 2 == 0 { k - 1 } else { k }
-    };
-    let ksize = largest_odd(window_px / shrink, small_size.width.min(small_size.height));
-    let mut median = Mat::default();
-    match rule {
-        BackgroundRule::Median => imgproc::median_blur(&small, &mut median, ksize.max(1)).op(OP)?,
-        BackgroundRule::BrightEnvelope | BackgroundRule::DarkEnvelope => {
-            let size = Size::new(ksize.max(1), ksize.max(1));
-            let disc =
-                imgproc::get_structuring_element(imgproc::MORPH_ELLIPSE, size, Point::new(-1, -1))
-                    .op(OP)?;
-            let op = if rule == BackgroundRule::BrightEnvelope {
-                imgproc::MORPH_CLOSE
-            } else {
-                imgproc::MORPH_OPEN
-            };
-            imgproc::morphology_ex(
-                &small,
-                &mut median,
-                op,
-                &disc,
-                Point::new(-1, -1),
-                1,
-                core::BORDER_REPLICATE,
-                imgproc::morphology_default_border_value().op(OP)?,
-            )
-            .op(OP)?;
-        }
+}
+
+/// Background window at the shrunk scale, px: the median or envelope over it is a few
+/// thousand pixels of a smooth field, which a Gaussian then blurs further.
+const BACKGROUND_WINDOW_PX: f64 = 21.0;
+
+impl BackgroundSource {
+    /// Prepares the background estimates of `gray` over a window of `window_px`, blurred by a
+    /// Gaussian of `sigma_px` (both frame px).
+    pub fn new(gray: &Mat, window_px: f64, sigma_px: f64) -> Result<Self, VisionError> {
+        const OP: &str = "background estimate (shrink)";
+        let size = gray.size().op(OP)?;
+        let shrink = (window_px / BACKGROUND_WINDOW_PX).max(1.0);
+        let small_size = Size::new(
+            ((f64::from(size.width) / shrink).round() as i32).max(1),
+            ((f64::from(size.height) / shrink).round() as i32).max(1),
+        );
+        let mut small = Mat::default();
+        imgproc::resize(gray, &mut small, small_size, 0.0, 0.0, imgproc::INTER_AREA).op(OP)?;
+        Ok(Self {
+            small,
+            size,
+            window_px: window_px / shrink,
+            sigma_px: sigma_px / shrink,
+        })
     }
-    let sigma_small = sigma_px / shrink;
-    let smooth = if sigma_small > 0.3 {
-        let mut blurred = Mat::default();
-        imgproc::gaussian_blur(
-            &median,
-            &mut blurred,
-            Size::new(0, 0),
-            sigma_small,
-            sigma_small,
-            core::BORDER_REPLICATE,
+
+    /// Smooth background estimate: the `rule` over the window (removes anything smaller than
+    /// it), then the Gaussian, enlarged to the frame.
+    pub fn estimate(&self, rule: BackgroundRule) -> Result<Mat, VisionError> {
+        const OP: &str = "background estimate";
+        let small = &self.small;
+        let largest_odd = |n: f64, limit: i32| {
+            let k = (n.round() as i32).min(limit).max(1);
+            if k % 2 == 0 { k - 1 } else { k }
+        };
+        let ksize = largest_odd(self.window_px, small.cols().min(small.rows())).max(1);
+        let mut filtered = Mat::default();
+        match rule {
+            BackgroundRule::Median => imgproc::median_blur(small, &mut filtered, ksize).op(OP)?,
+            BackgroundRule::BrightEnvelope | BackgroundRule::DarkEnvelope => {
+                let size = Size::new(ksize, ksize);
+                let disc = imgproc::get_structuring_element(
+                    imgproc::MORPH_ELLIPSE,
+                    size,
+                    Point::new(-1, -1),
+                )
+                .op(OP)?;
+                let op = if rule == BackgroundRule::BrightEnvelope {
+                    imgproc::MORPH_CLOSE
+                } else {
+                    imgproc::MORPH_OPEN
+                };
+                imgproc::morphology_ex(
+                    small,
+                    &mut filtered,
+                    op,
+                    &disc,
+                    Point::new(-1, -1),
+                    1,
+                    core::BORDER_REPLICATE,
+                    imgproc::morphology_default_border_value().op(OP)?,
+                )
+                .op(OP)?;
+            }
+        }
+        let smooth = if self.sigma_px > 0.3 {
+            let mut blurred = Mat::default();
+            let sigma = self.sigma_px;
+            imgproc::gaussian_blur(
+                &filtered,
+                &mut blurred,
+                Size::new(0, 0),
+                sigma,
+                sigma,
+                core::BORDER_REPLICATE,
+            )
+            .op("background estimate (blur)")?;
+            blurred
+        } else {
+            filtered
+        };
+        let mut background = Mat::default();
+        imgproc::resize(
+            &smooth,
+            &mut background,
+            self.size,
+            0.0,
+            0.0,
+            imgproc::INTER_LINEAR,
         )
-        .op("background estimate (blur)")?;
-        blurred
-    } else {
-        median
-    };
-    let mut background = Mat::default();
-    imgproc::resize(
-        &smooth,
-        &mut background,
-        Size::new(w, h),
-        0.0,
-        0.0,
-        imgproc::INTER_LINEAR,
-    )
-    .op(OP)?;
-    Ok(background)
+        .op(OP)?;
+        Ok(background)
+    }
 }
 
 /// Robust noise level (gray levels, 1 σ) from the histogram of `|image − background|`: its
@@ -129,7 +155,7 @@ pub fn noise_sigma(abs_hist: &[u32; 256]) -> f64 {
 /// Auto polarity rule: with `t` = `sigmas` × the noise σ, sum the residuals darker than the
 /// background by more than `t` and those brighter by more than `t`; the larger mass is the
 /// specimen. Ties (including a blank frame) choose [`Polarity::DarkSpecimen`], the bright-field
-/// case of seed 001 Fig. 1a-i. Residuals are against [`estimate_background`], not the border,
+/// case of seed 001 Fig. 1a-i. Residuals are against [`BackgroundSource::estimate`], not the border,
 /// so vignetting and groove shadows at the frame edge do not decide it. Counted from the
 /// histograms of the two one-sided residuals (`|residual|` is their sum), exactly as summing
 /// the pixels.
@@ -266,7 +292,10 @@ mod tests {
             (20.0, Polarity::BrightSpecimen),
         ] {
             let frame = lit_frame(offset);
-            let bg = estimate_background(&frame, 300.0, 20.0, BackgroundRule::Median).unwrap();
+            let bg = BackgroundSource::new(&frame, 300.0, 20.0)
+                .unwrap()
+                .estimate(BackgroundRule::Median)
+                .unwrap();
             assert_eq!(
                 decide_polarity(&frame, &bg, 3.0).unwrap(),
                 expected,
@@ -283,7 +312,10 @@ mod tests {
     #[test]
     fn flattening_removes_the_illumination_gradient() {
         let frame = lit_frame(-60.0);
-        let bg = estimate_background(&frame, 300.0, 20.0, BackgroundRule::Median).unwrap();
+        let bg = BackgroundSource::new(&frame, 300.0, 20.0)
+            .unwrap()
+            .estimate(BackgroundRule::Median)
+            .unwrap();
         let flat = contrast_image(&frame, Some(&bg), true).unwrap();
         let at = |x, y| f64::from(*flat.image.at_2d::<u8>(y, x).unwrap());
         for (x, y) in [(10, 10), (390, 290), (100, 150), (300, 150)] {

@@ -6,7 +6,7 @@ use opencv::imgproc;
 use opencv::prelude::*;
 
 use super::background::{
-    BackgroundRule, Polarity, contrast_image, decide_polarity, estimate_background,
+    BackgroundRule, BackgroundSource, Polarity, contrast_image, decide_polarity,
 };
 use super::circles::Candidate;
 use super::gray::{as_bgr8, mean_gray};
@@ -42,7 +42,8 @@ pub struct StepImages {
     /// The yolk map scored by the yolk test (of the whole frame; the search computes it only
     /// inside its windows), when enabled.
     pub yolk_map: Option<Mat>,
-    /// Colour frame with regions, ROI, circles and the target (Fig. 1a-viii).
+    /// Colour frame with regions, ROI, circles and the target (Fig. 1a-viii), drawn on the
+    /// frame itself.
     pub result: Mat,
 }
 
@@ -60,7 +61,9 @@ pub struct YolkDetection {
     pub regions: Vec<Region>,
     /// Candidate circles of the examined regions (Fig. 1a-vii, blue).
     pub candidates: Vec<Candidate>,
-    /// Step images; `None` from [`detect_yolk_fast`].
+    /// The chosen circle (Fig. 1a-viii, green), when found.
+    pub chosen: Option<Candidate>,
+    /// Step images at the frame's size; `None` from [`detect_yolk_fast`].
     pub steps: Option<StepImages>,
     /// How long each step took on this frame.
     pub times: StepTimes,
@@ -77,48 +80,70 @@ pub fn detect_yolk_fast(frame: &Mat, params: &YolkParams) -> Result<YolkDetectio
 }
 
 /// Runs the pipeline at the working scale `p.work_um_per_px`: a finer frame is first shrunk by
-/// area averaging, and every position, radius and area is mapped back to frame pixels.
+/// area averaging, and every position, radius and area is mapped back to frame pixels, every
+/// step image enlarged to the frame's size, and the result overlay drawn on the frame itself.
 fn run(frame: &Mat, p: &YolkParams, render: bool) -> Result<YolkDetection, VisionError> {
     let op = "yolk detection";
     p.validate()
         .map_err(|reason| VisionError::InvalidParams { op, reason })?;
     let mut clock = StepClock::start();
     let shrink = p.um_per_px / p.work_um_per_px;
-    if shrink >= 1.0 || shrink.is_nan() || frame.cols() < 2 {
-        return run_at_scale(frame, p, render, clock);
-    }
-    let mut small = Mat::default();
-    imgproc::resize(
-        frame,
-        &mut small,
-        Size::new(0, 0),
-        shrink,
-        shrink,
-        imgproc::INTER_AREA,
-    )
-    .map_err(|source| VisionError::OpenCv {
-        op: "shrink to the working scale",
-        source,
-    })?;
-    clock.lap("shrink to the working scale");
-    let up = f64::from(frame.cols()) / f64::from(small.cols().max(1));
-    let working = YolkParams {
-        um_per_px: p.um_per_px * up,
-        expected_center_px: p
-            .expected_center_px
-            .map(|c| c.map(|v| (v + 0.5) / up - 0.5)),
-        ..p.clone()
+    let mut d = if shrink >= 1.0 || shrink.is_nan() || frame.cols() < 2 {
+        run_at_scale(frame, p, render, clock)?
+    } else {
+        let mut small = Mat::default();
+        imgproc::resize(
+            frame,
+            &mut small,
+            Size::new(0, 0),
+            shrink,
+            shrink,
+            imgproc::INTER_AREA,
+        )
+        .map_err(|source| VisionError::OpenCv {
+            op: "shrink to the working scale",
+            source,
+        })?;
+        clock.lap("shrink to the working scale");
+        let up = f64::from(frame.cols()) / f64::from(small.cols().max(1));
+        let working = YolkParams {
+            um_per_px: p.um_per_px * up,
+            expected_center_px: p
+                .expected_center_px
+                .map(|c| c.map(|v| (v + 0.5) / up - 0.5)),
+            ..p.clone()
+        };
+        let mut d = run_at_scale(&small, &working, render, clock)?;
+        d.scale_to_frame(
+            up,
+            frame
+                .size()
+                .map_err(|source| VisionError::OpenCv { op, source })?,
+        )?;
+        d
     };
-    let mut d = run_at_scale(&small, &working, render, clock)?;
-    d.scale_to_frame(up);
+    if let Some(steps) = &mut d.steps {
+        let roi = match &d.outcome {
+            Outcome::Found {
+                roi: [x, y, w, h], ..
+            } => Some(Rect::new(*x, *y, *w, *h)),
+            Outcome::NotFound { .. } => None,
+        };
+        let bgr = as_bgr8(frame)?;
+        steps.result = result_overlay(&bgr, &d.regions, roi, &d.candidates, d.chosen.as_ref())?;
+    }
     Ok(d)
 }
 
 impl YolkDetection {
     /// Map every position, radius and area found at a working scale back to the frame
-    /// (`up` frame px per working px).
-    fn scale_to_frame(&mut self, up: f64) {
+    /// (`up` frame px per working px), and enlarge the step images to `frame`.
+    fn scale_to_frame(&mut self, up: f64, frame: Size) -> Result<(), VisionError> {
         let px = |v: i32| (f64::from(v) * up).round() as i32;
+        let circle = |c: &mut Candidate| {
+            c.center_px = c.center_px.map(|v| (v + 0.5) * up - 0.5);
+            c.radius_px *= up;
+        };
         if let Outcome::Found {
             center_px,
             radius_px,
@@ -129,15 +154,51 @@ impl YolkDetection {
             *radius_px *= up;
             *roi = roi.map(px);
         }
-        for c in &mut self.candidates {
-            c.center_px = c.center_px.map(|v| (v + 0.5) * up - 0.5);
-            c.radius_px *= up;
-        }
+        self.candidates.iter_mut().for_each(circle);
+        self.chosen.iter_mut().for_each(circle);
         for r in &mut self.regions {
             r.bbox = r.bbox.map(px);
             r.area_px = (f64::from(r.area_px) * up * up).round() as i32;
             r.foreground_px = (f64::from(r.foreground_px) * up * up).round() as i32;
         }
+        if let Some(steps) = &mut self.steps {
+            steps.enlarge_to(frame)?;
+        }
+        Ok(())
+    }
+}
+
+impl StepImages {
+    /// Every image but the histogram enlarged to `frame` (nearest neighbour: binaries stay
+    /// 0/255, and each working pixel shows as the block of frame pixels it stands for).
+    fn enlarge_to(&mut self, frame: Size) -> Result<(), VisionError> {
+        let enlarge = |image: &mut Mat| -> Result<(), VisionError> {
+            let mut out = Mat::default();
+            imgproc::resize(&*image, &mut out, frame, 0.0, 0.0, imgproc::INTER_NEAREST).map_err(
+                |source| VisionError::OpenCv {
+                    op: "step images at the frame's size",
+                    source,
+                },
+            )?;
+            *image = out;
+            Ok(())
+        };
+        for image in [
+            &mut self.gray,
+            &mut self.contrast,
+            &mut self.binary,
+            &mut self.filtered,
+            &mut self.dilated,
+        ] {
+            enlarge(image)?;
+        }
+        for image in [&mut self.walls_removed, &mut self.yolk_map]
+            .into_iter()
+            .flatten()
+        {
+            enlarge(image)?;
+        }
+        Ok(())
     }
 }
 
@@ -152,7 +213,8 @@ fn run_at_scale(
     clock.lap("mean gray (eq. 1)");
     let px = |um: f64| um / p.um_per_px;
     let window = (px(p.flatten_window_um), px(p.flatten_sigma_um));
-    let background = |rule| estimate_background(&gray, window.0, window.1, rule);
+    let source = BackgroundSource::new(&gray, window.0, window.1)?;
+    let background = |rule| source.estimate(rule);
     let (polarity, estimated) = match p.polarity {
         Polarity::Auto => {
             let bg = background(BackgroundRule::Median)?;
@@ -160,6 +222,7 @@ fn run_at_scale(
         }
         chosen => (chosen, None),
     };
+    clock.lap("polarity (median background)");
     let envelope = match polarity {
         Polarity::BrightSpecimen => BackgroundRule::DarkEnvelope,
         _ => BackgroundRule::BrightEnvelope,
@@ -182,7 +245,7 @@ fn run_at_scale(
     } else {
         (median_contrast(estimated)?, None)
     };
-    clock.lap("polarity and flattening");
+    clock.lap("flattening");
     let flattened = p.flatten;
     let hist = contrast.histogram;
     let mut k = choose_threshold(&hist, p.threshold);
@@ -237,16 +300,10 @@ fn run_at_scale(
     )?;
     clock.lap("yolk test, rim fit and target (Fig. 1a-viii)");
     let steps = if render {
-        let roi = match &outcome {
-            Outcome::Found {
-                roi: [x, y, w, h], ..
-            } => Some(Rect::new(*x, *y, *w, *h)),
-            Outcome::NotFound { .. } => None,
-        };
         let yolk_map = yolk.as_ref().map(YolkMapSource::whole_map).transpose()?;
         Some(StepImages {
             histogram: histogram_plot(&hist, k)?,
-            result: result_overlay(&bgr, &regions, roi, &candidates, chosen.as_ref())?,
+            result: Mat::default(),
             gray,
             contrast: contrast.image,
             binary,
@@ -267,6 +324,7 @@ fn run_at_scale(
         polarity_used: polarity,
         regions,
         candidates,
+        chosen,
         steps,
         times: clock.finish(),
     })

@@ -44,15 +44,17 @@ pub struct YolkParams {
     /// HoughCircles radius range `[min, max]`, px; `None` = from `yolk_diameter_um`/`um_per_px`.
     pub hough_radius_px: Option<[i32; 2]>,
     /// Pixel scale of the circle search (HoughCircles, blob candidates, yolk contrast), µm per
-    /// px: each examined region's window is shrunk to it by area averaging when it is coarser
-    /// than `um_per_px`, radii and `hough_min_dist_px` scale with it (`hough_param2` is
-    /// counted at this scale). It approximates the search at full resolution while the
-    /// smallest yolk keeps ≥ ~25 px of radius (centres to about one px of this scale);
-    /// ≤ `um_per_px` = full resolution.
+    /// px: the working-scale images are shrunk to it once per frame by area averaging when it
+    /// is coarser than the working scale; radii and `hough_min_dist_px` scale with it
+    /// (`hough_param2` is counted at this scale). Default 10 µm/px, the working scale.
     pub circle_search_um_per_px: f64,
     /// Working scale of the whole pipeline, µm per px: a finer frame is shrunk to it by area
-    /// averaging first (positions are mapped back to frame pixels); ≤ `um_per_px` = full
-    /// resolution. The pixel-sized parameters (filter, 9×9 dilation, Hough) apply at this scale.
+    /// averaging first (positions are mapped back to frame pixels, step images enlarged to
+    /// the frame); ≤ `um_per_px` = full resolution. The pixel-sized parameters (filter, 9×9
+    /// dilation, Hough) apply at this scale. Default 10 µm/px: the scale of the real
+    /// KimmelNET images the robustness steps were developed on (9 µm/px), and every frame is
+    /// searched at one scale whatever its camera (speed step, issue 13: a 1280 × 1024 frame at
+    /// 5 µm/px is a quarter of the pixels).
     pub work_um_per_px: f64,
     /// Flatten the background (median estimate) before thresholding.
     pub flatten: bool,
@@ -139,8 +141,8 @@ impl Default for YolkParams {
             hough_param1: 80.0,
             hough_param2: 40.0,
             hough_radius_px: None,
-            circle_search_um_per_px: 6.0,
-            work_um_per_px: 4.5,
+            circle_search_um_per_px: 10.0,
+            work_um_per_px: 10.0,
             flatten: true,
             flatten_envelope: true,
             flatten_window_um: 1100.0,

@@ -11,26 +11,26 @@ use super::outcome::{NotFoundReason, Outcome};
 use super::params::YolkParams;
 use super::regions::Region;
 use super::rim::{RimImage, RimScore};
-use super::search::SearchWindow;
+use super::search::SearchImage;
 use super::step_clock::StepClock;
 use super::target::Choice;
-use super::yolk::{SURROUND_RADII, blob_candidates, yolk_contrast};
+use super::yolk::{blob_candidates, yolk_contrast};
 use super::yolk_map::YolkMapSource;
 use crate::vision::error::{CvContext, VisionError};
 
 const OP: &str = "target choice (yolk rim)";
 
-/// The images of one examined region's search window.
-struct Window {
-    roi: [i32; 4],
-    contrast: SearchWindow,
+/// The frame-wide images the candidates of every region are searched and tested in, at the
+/// circle search's scale.
+struct Search {
+    contrast: SearchImage,
     rim: RimImage,
-    yolk: Option<SearchWindow>,
+    yolk: Option<SearchImage>,
 }
 
-/// A candidate in its window's pixels, with its rim score.
+/// A candidate in search pixels, with its rim score and the box of the region it came from.
 struct Scored {
-    window: usize,
+    roi: [i32; 4],
     local: Candidate,
     frame: Candidate,
     score: RimScore,
@@ -55,7 +55,7 @@ pub struct RimInputs<'a> {
 /// `expected_window_um` around the expected centre (so a specimen whose chorion touches its
 /// neighbours, which wall rejection removes with them, is still searched), by their yolk rim:
 /// HoughCircles on the contrast image with a low vote threshold (`rim_hough_votes`, the
-/// `rim_candidates` most voted per window) plus, with the yolk test, the seed's circles on the
+/// `rim_candidates` most voted per region) plus, with the yolk test, the seed's circles on the
 /// yolk map and the blob candidates. A candidate's inner disc must be at least
 /// `min_foreground_fraction` specimen (the thresholded binary), and with the yolk test have
 /// `min_yolk_contrast`. The strongest rim wins, unless a
@@ -78,7 +78,6 @@ pub fn choose_by_rim(
         param2: p.rim_hough_votes,
         ..*seed_settings
     };
-    let surround_px = (SURROUND_RADII * f64::from(r_max)).ceil() as i32 + 2;
     let frame = inputs.rim_source.size().op(OP)?;
     let sigma_px = p.rim_smooth_um / (p.um_per_px * shrink);
     let expected = p.expected_center_px.unwrap_or([
@@ -96,28 +95,41 @@ pub fn choose_by_rim(
         area_px: 0,
         foreground_px: 0,
     };
-    let (mut windows, mut scored) = (Vec::new(), Vec::new());
+    let contrast = SearchImage::new(inputs.rim_source.try_clone().op(OP)?, shrink)?;
+    let search = Search {
+        rim: RimImage::new(&contrast.image, sigma_px, inputs.specimen_is_dark)?,
+        yolk: match inputs.yolk {
+            Some(source) => Some(SearchImage::new(source.whole_map()?, shrink)?),
+            None => None,
+        },
+        contrast,
+    };
+    clock.lap("search images: shrink, rim gradient, yolk map");
+    let mut scored: Vec<Scored> = Vec::new();
     for region in examined.iter().copied().chain([&around_expected]) {
-        let crop = |w: Rect| inputs.rim_source.roi(w).op(OP)?.try_clone().op(OP);
-        let contrast = SearchWindow::new(frame, region.rect(), surround_px, shrink, crop)?;
-        let rim = RimImage::new(&contrast.image, sigma_px, inputs.specimen_is_dark)?;
-        clock.lap("rim windows: crop, shrink, gradient");
-        let mut found = hough_circles(&contrast.image, contrast.roi, &rim_settings, true)?;
+        let roi = search.contrast.roi_of(region.rect());
+        let mut found = hough_circles(&search.contrast.image, roi, &rim_settings, true)?;
         found.truncate(p.rim_candidates);
         clock.lap("rim candidates (HoughCircles, low votes)");
-        let yolk = match inputs.yolk {
-            Some(source) => {
-                let crop = |w| source.map_in(w);
-                let win = SearchWindow::new(frame, region.rect(), surround_px, shrink, crop)?;
-                found.extend(hough_circles(&win.image, win.roi, seed_settings, true)?);
-                found.extend(blob_candidates(&win.image, win.roi, radii)?);
-                Some(win)
-            }
-            None => None,
-        };
-        clock.lap("yolk-map circles and blobs");
+        if let Some(yolk) = &search.yolk {
+            found.extend(hough_circles(&yolk.image, roi, seed_settings, true)?);
+            clock.lap("yolk-map circles (HoughCircles)");
+            found.extend(blob_candidates(&yolk.image, roi, radii)?);
+            clock.lap("blob candidates");
+        }
+        let frame_roi = region.rect() & Rect::new(0, 0, frame.width, frame.height);
         for local in found {
-            let frame_circle = contrast.to_frame(local);
+            // Regions overlap (the expected window holds the specimens of the regions
+            // around it), and a circle found twice is scored once.
+            let seen = |s: &Scored| {
+                let d = (s.local.center_px[0] - local.center_px[0])
+                    .hypot(s.local.center_px[1] - local.center_px[1]);
+                d <= SAME_CIRCLE_PX && (s.local.radius_px - local.radius_px).abs() <= SAME_CIRCLE_PX
+            };
+            if scored.iter().any(seen) {
+                continue;
+            }
+            let frame_circle = search.contrast.to_frame(local);
             let specimen = disc_fraction(
                 inputs.foreground,
                 frame_circle.center_px,
@@ -129,20 +141,13 @@ pub fn choose_by_rim(
                 continue;
             }
             scored.push(Scored {
-                window: windows.len(),
+                roi: [frame_roi.x, frame_roi.y, frame_roi.width, frame_roi.height],
                 frame: frame_circle,
-                score: rim.score(local.center_px, local.radius_px),
+                score: search.rim.score(local.center_px, local.radius_px),
                 local,
             });
         }
         clock.lap("candidate checks (specimen disc, rim score)");
-        let roi = region.rect() & Rect::new(0, 0, frame.width, frame.height);
-        windows.push(Window {
-            roi: [roi.x, roi.y, roi.width, roi.height],
-            contrast,
-            rim,
-            yolk,
-        });
     }
     // The yolk test is the costly part of a candidate's check (a dozen masked means), so it
     // runs in order of rim strength and only as far as the choice needs: up to the strongest
@@ -155,7 +160,7 @@ pub fn choose_by_rim(
     };
     let mut best = None;
     for (i, s) in scored.iter_mut().enumerate() {
-        test_yolk(s, &windows)?;
+        test_yolk(s, &search)?;
         if eligible(s) {
             best = Some(i);
             break;
@@ -173,7 +178,7 @@ pub fn choose_by_rim(
         .iter_mut()
         .take_while(|s| s.score.strength >= floor);
     for s in rivals {
-        test_yolk(s, &windows)?;
+        test_yolk(s, &search)?;
     }
     let candidates: Vec<Candidate> = scored.iter().map(|s| s.frame).collect();
     let best = &scored[best];
@@ -189,14 +194,14 @@ pub fn choose_by_rim(
             distance(a.frame.center_px, expected).total_cmp(&distance(b.frame.center_px, expected))
         })
         .unwrap_or(best);
-    settle(chosen, &windows[chosen.window], inputs.gray, candidates, p)
+    settle(chosen, &search, inputs.gray, candidates, p)
 }
 
-/// The yolk test of seed 001's yolk map (`yolk_contrast`) for `s`, in its window, when the
-/// yolk test is on; recorded on the candidate.
-fn test_yolk(s: &mut Scored, windows: &[Window]) -> Result<(), VisionError> {
-    if let Some(win) = &windows[s.window].yolk {
-        let contrast = yolk_contrast(&win.image, s.local.center_px, s.local.radius_px)?;
+/// The yolk test of seed 001's yolk map (`yolk_contrast`) for `s`, when the yolk test is on;
+/// recorded on the candidate.
+fn test_yolk(s: &mut Scored, search: &Search) -> Result<(), VisionError> {
+    if let Some(yolk) = &search.yolk {
+        let contrast = yolk_contrast(&yolk.image, s.local.center_px, s.local.radius_px)?;
         s.local.contrast = Some(contrast);
         s.frame.contrast = Some(contrast);
     }
@@ -207,26 +212,26 @@ fn test_yolk(s: &mut Scored, windows: &[Window]) -> Result<(), VisionError> {
 /// edge; otherwise the target.
 fn settle(
     chosen: &Scored,
-    window: &Window,
+    search: &Search,
     gray: &Mat,
     candidates: Vec<Candidate>,
     p: &YolkParams,
 ) -> Result<Choice, VisionError> {
-    let (center, radius) = window
+    let (center, radius) = search
         .rim
         .fit(chosen.local.center_px, chosen.local.radius_px)
         .unwrap_or((chosen.local.center_px, chosen.local.radius_px));
-    let contrast = match &window.yolk {
-        Some(win) => Some(yolk_contrast(&win.image, center, radius)?),
+    let contrast = match &search.yolk {
+        Some(yolk) => Some(yolk_contrast(&yolk.image, center, radius)?),
         None => None,
     };
-    let fitted = window.contrast.to_frame(Candidate {
+    let fitted = search.contrast.to_frame(Candidate {
         center_px: center,
         radius_px: radius,
         source: CandidateSource::RimFit,
         contrast,
     });
-    let coverage = window.rim.score(center, radius).coverage;
+    let coverage = search.rim.score(center, radius).coverage;
     if coverage < p.min_rim_coverage {
         let reason = NotFoundReason::NoRoundEdge {
             coverage,
@@ -250,12 +255,15 @@ fn settle(
         outcome: Outcome::Found {
             center_px: fitted.center_px,
             radius_px: fitted.radius_px,
-            roi: window.roi,
+            roi: chosen.roi,
         },
         candidates,
         chosen: Some(fitted),
     })
 }
+
+/// Two candidates whose centres and radii agree to this many search px are the same circle.
+const SAME_CIRCLE_PX: f64 = 0.5;
 
 /// Samples per axis of the specimen disc test: the disc's foreground fraction is counted on
 /// a grid of about this many points across its diameter (speed step, issue 13: a few hundred

@@ -8,9 +8,9 @@ use super::circles::{Candidate, HoughSettings, hough_circles};
 use super::params::YolkParams;
 use super::regions::Region;
 use super::rim_choice::{RimInputs, choose_by_rim};
-use super::search::SearchWindow;
+use super::search::SearchImage;
 use super::step_clock::StepClock;
-use super::yolk::{SURROUND_RADII, blob_candidates, yolk_contrast};
+use super::yolk::{blob_candidates, yolk_contrast};
 use crate::vision::error::{CvContext, VisionError};
 
 /// The outcome, every candidate examined and the chosen one.
@@ -96,33 +96,29 @@ pub fn choose_target(
         });
     }
     let radii = [f64::from(r_min) / shrink, f64::from(r_max) / shrink];
-    let surround_px = (SURROUND_RADII * f64::from(r_max)).ceil() as i32 + 2;
-    let frame = gray.size().op(OP)?;
+    let search = match yolk {
+        Some(source) => SearchImage::new(source.whole_map()?, shrink)?,
+        None => SearchImage::new(gray.try_clone().op(OP)?, shrink)?,
+    };
     let mut all = Vec::new();
     let mut best: Option<(Candidate, Region)> = None;
     for region in examined {
-        let found = match yolk {
-            Some(source) => {
-                let crop = |window| source.map_in(window);
-                let win = SearchWindow::new(frame, region.rect(), surround_px, shrink, crop)?;
-                let mut found = hough_circles(&win.image, win.roi, &settings, true)?;
-                found.extend(blob_candidates(&win.image, win.roi, radii)?);
-                let mut scored = Vec::with_capacity(found.len());
-                for c in found {
-                    let contrast = yolk_contrast(&win.image, c.center_px, c.radius_px)?;
-                    scored.push(win.to_frame(Candidate {
-                        contrast: Some(contrast),
-                        ..c
-                    }));
-                }
-                scored
+        let roi = search.roi_of(region.rect());
+        let found = if yolk.is_some() {
+            let mut found = hough_circles(&search.image, roi, &settings, true)?;
+            found.extend(blob_candidates(&search.image, roi, radii)?);
+            let mut scored = Vec::with_capacity(found.len());
+            for c in found {
+                let contrast = yolk_contrast(&search.image, c.center_px, c.radius_px)?;
+                scored.push(search.to_frame(Candidate {
+                    contrast: Some(contrast),
+                    ..c
+                }));
             }
-            None => {
-                let crop = |window| gray.roi(window).op(OP)?.try_clone().op(OP);
-                let win = SearchWindow::new(frame, region.rect(), 0, shrink, crop)?;
-                let found = hough_circles(&win.image, win.roi, &settings, false)?;
-                found.into_iter().map(|c| win.to_frame(c)).collect()
-            }
+            scored
+        } else {
+            let found = hough_circles(&search.image, roi, &settings, false)?;
+            found.into_iter().map(|c| search.to_frame(c)).collect()
         };
         let rank = |c: &Candidate| match c.contrast {
             Some(contrast) if contrast >= p.min_yolk_contrast => contrast * c.radius_px,

@@ -69,7 +69,7 @@ fn blobs_above(
         &mask,
         &mut dist,
         imgproc::DIST_L2,
-        imgproc::DIST_MASK_PRECISE,
+        imgproc::DIST_MASK_5,
         core::CV_32F,
     )
     .op(OP)?;
