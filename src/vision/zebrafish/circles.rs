@@ -50,7 +50,8 @@ pub struct HoughSettings {
 /// Gaussian smoothing ahead of HoughCircles and the blob search, px.
 const SMOOTH_SIGMA_PX: f64 = 2.0;
 
-pub(super) fn smooth(image: &Mat, op: &'static str) -> Result<Mat, VisionError> {
+/// The Gaussian of [`SMOOTH_SIGMA_PX`] that HoughCircles and the blob search work after.
+pub fn smooth(image: &Mat, op: &'static str) -> Result<Mat, VisionError> {
     let mut out = Mat::default();
     imgproc::gaussian_blur(
         image,
@@ -64,17 +65,18 @@ pub(super) fn smooth(image: &Mat, op: &'static str) -> Result<Mat, VisionError> 
     Ok(out)
 }
 
-/// HoughCircles (gradient method) on `image` inside `roi` (seed 001 Fig. 1a-vii); with
-/// `stretch`, the ROI is first stretched to 0..255 so `param1` means the same on any rig.
+/// HoughCircles (gradient method) inside `roi` of `smoothed`, an image after [`smooth`]
+/// (seed 001 Fig. 1a-vii); with `stretch`, the ROI is first stretched to 0..255 so `param1`
+/// means the same on any rig.
 pub fn hough_circles(
-    image: &Mat,
+    smoothed: &Mat,
     roi: Rect,
     s: &HoughSettings,
     stretch: bool,
 ) -> Result<Vec<Candidate>, VisionError> {
     const OP: &str = "circle detection (HoughCircles)";
-    let crop = image.roi(roi).op(OP)?;
-    let mut input = smooth(&crop.try_clone().op(OP)?, OP)?;
+    let crop = smoothed.roi(roi).op(OP)?;
+    let mut input = crop.try_clone().op(OP)?;
     if stretch {
         let mut stretched = Mat::default();
         core::normalize(

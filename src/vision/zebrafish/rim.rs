@@ -12,6 +12,8 @@ use opencv::core::{self, CV_32F, Mat, Size};
 use opencv::imgproc;
 use opencv::prelude::*;
 
+use std::sync::LazyLock;
+
 use crate::vision::error::{CvContext, VisionError};
 
 /// Directions sampled around a circle.
@@ -181,11 +183,16 @@ impl RimImage {
     }
 }
 
-fn directions() -> impl Iterator<Item = (f64, f64)> {
-    (0..DIRECTIONS).map(|k| {
+/// The (cos, sin) of the [`DIRECTIONS`] directions, computed once.
+static UNIT_VECTORS: LazyLock<[(f64, f64); DIRECTIONS]> = LazyLock::new(|| {
+    std::array::from_fn(|k| {
         let a = std::f64::consts::TAU * k as f64 / DIRECTIONS as f64;
         (a.cos(), a.sin())
     })
+});
+
+fn directions() -> impl Iterator<Item = (f64, f64)> {
+    UNIT_VECTORS.iter().copied()
 }
 
 /// Bilinear sample of a row-major `w` × `h` grid, border replicated.

@@ -108,13 +108,13 @@ pub fn choose_by_rim(
     let mut scored: Vec<Scored> = Vec::new();
     for region in examined.iter().copied().chain([&around_expected]) {
         let roi = search.contrast.roi_of(region.rect());
-        let mut found = hough_circles(&search.contrast.image, roi, &rim_settings, true)?;
+        let mut found = hough_circles(&search.contrast.smoothed, roi, &rim_settings, true)?;
         found.truncate(p.rim_candidates);
         clock.lap("rim candidates (HoughCircles, low votes)");
         if let Some(yolk) = &search.yolk {
-            found.extend(hough_circles(&yolk.image, roi, seed_settings, true)?);
+            found.extend(hough_circles(&yolk.smoothed, roi, seed_settings, true)?);
             clock.lap("yolk-map circles (HoughCircles)");
-            found.extend(blob_candidates(&yolk.image, roi, radii)?);
+            found.extend(blob_candidates(&yolk.smoothed, roi, radii)?);
             clock.lap("blob candidates");
         }
         let frame_roi = region.rect() & Rect::new(0, 0, frame.width, frame.height);

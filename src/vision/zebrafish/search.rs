@@ -8,20 +8,23 @@ use opencv::core::{Mat, Rect, Size};
 use opencv::imgproc;
 use opencv::prelude::*;
 
-use super::circles::Candidate;
+use super::circles::{Candidate, smooth};
 use crate::vision::error::{CvContext, VisionError};
 
 /// A frame-sized image at the circle search's scale (seed 001 Fig. 1a-vii).
 pub struct SearchImage {
     /// The image at the search scale.
     pub image: Mat,
+    /// `image` after the Gaussian of [`smooth`], for HoughCircles and the blob search.
+    pub smoothed: Mat,
     /// Frame px per `image` px along x and y (≥ 1).
     scale: [f64; 2],
 }
 
 impl SearchImage {
     /// `frame_image` resized by `1 / shrink` with `INTER_AREA` when `shrink > 1` (each search
-    /// pixel the mean of the frame pixels it covers), else as it is.
+    /// pixel the mean of the frame pixels it covers), else as it is, and smoothed once for
+    /// every region's search.
     pub fn new(frame_image: Mat, shrink: f64) -> Result<Self, VisionError> {
         const OP: &str = "circle search image";
         let frame = frame_image.size().op(OP)?;
@@ -48,7 +51,11 @@ impl SearchImage {
             f64::from(frame.width) / f64::from(image.cols().max(1)),
             f64::from(frame.height) / f64::from(image.rows().max(1)),
         ];
-        Ok(Self { image, scale })
+        Ok(Self {
+            smoothed: smooth(&image, OP)?,
+            image,
+            scale,
+        })
     }
 
     /// A region's box (frame px) in `image` px, grown to whole search pixels and clipped to

@@ -105,8 +105,8 @@ pub fn choose_target(
     for region in examined {
         let roi = search.roi_of(region.rect());
         let found = if yolk.is_some() {
-            let mut found = hough_circles(&search.image, roi, &settings, true)?;
-            found.extend(blob_candidates(&search.image, roi, radii)?);
+            let mut found = hough_circles(&search.smoothed, roi, &settings, true)?;
+            found.extend(blob_candidates(&search.smoothed, roi, radii)?);
             let mut scored = Vec::with_capacity(found.len());
             for c in found {
                 let contrast = yolk_contrast(&search.image, c.center_px, c.radius_px)?;
@@ -117,7 +117,7 @@ pub fn choose_target(
             }
             scored
         } else {
-            let found = hough_circles(&search.image, roi, &settings, false)?;
+            let found = hough_circles(&search.smoothed, roi, &settings, false)?;
             found.into_iter().map(|c| search.to_frame(c)).collect()
         };
         let rank = |c: &Candidate| match c.contrast {

@@ -6,23 +6,23 @@ use opencv::core::{self, CV_8U, Mat, Point, Rect, Scalar, Size};
 use opencv::imgproc;
 use opencv::prelude::*;
 
-use super::circles::{Candidate, CandidateSource, smooth};
+use super::circles::{Candidate, CandidateSource};
 use super::histogram::histogram;
 use super::threshold::{binarize, otsu_threshold};
 use crate::vision::error::{CvContext, VisionError};
 
-/// Blob candidates: threshold the smoothed yolk map inside `roi` at three nested Otsu levels
+/// Blob candidates: threshold the smoothed yolk map (after [`super::circles::smooth`]) inside `roi` at three nested Otsu levels
 /// (specimen against background, then within what lies above: yolk against body, black eye
 /// against paler yolk), so the yolk stands out on its own at one of them; for each blob take its widest point (distance-transform maximum) as centre
 /// and the distance as radius, kept when that radius is within `[min, max]` px. The centre of a
 /// yolk ball with its extension is where the blob is widest, not its centroid.
 pub fn blob_candidates(
-    map: &Mat,
+    smoothed_map: &Mat,
     roi: Rect,
     radius_px: [f64; 2],
 ) -> Result<Vec<Candidate>, VisionError> {
     const OP: &str = "yolk blobs";
-    let crop = smooth(&map.roi(roi).op(OP)?.try_clone().op(OP)?, OP)?;
+    let crop = smoothed_map.roi(roi).op(OP)?.try_clone().op(OP)?;
     let hist = histogram(&crop)?;
     let mut levels = vec![otsu_threshold(&hist, 0, 255)];
     for _ in 0..2 {
