@@ -8,7 +8,7 @@
 //! averaged over 72 directions; the fit moves the circle onto the steepest outward fall in each
 //! direction (a least-squares circle through those points, iterated).
 
-use opencv::core::{self, CV_32F, Mat, Size};
+use opencv::core::{self, Mat, Size};
 use opencv::imgproc;
 use opencv::prelude::*;
 
@@ -42,23 +42,29 @@ pub struct RimScore {
     pub coverage: f64,
 }
 
-/// The gradient of the smoothed contrast image of one search window.
+/// The gradient of the smoothed contrast image the candidates are searched in.
 pub struct RimImage {
-    /// Row-major x and y gradient, `width` × `height`.
-    gx: Vec<f32>,
-    gy: Vec<f32>,
+    /// Row-major x and y Sobel derivatives (8 × the gradient in gray levels per px),
+    /// `width` × `height`.
+    gx: Vec<i16>,
+    gy: Vec<i16>,
     width: i32,
     height: i32,
-    /// Robust 1 σ of one gradient component over the window (the median absolute value of
-    /// every [`NOISE_SAMPLE_STEP`]-th one / 0.6745: most of a window is background).
+    /// Robust 1 σ of one gradient component over the image, gray levels per px (the median
+    /// absolute value of every [`NOISE_SAMPLE_STEP`]-th one / 0.6745: most of it is
+    /// background).
     noise: f64,
     /// +1 when the image is specimen-bright, −1 when the specimen is dark.
     sign: f64,
 }
 
+/// The 3 × 3 Sobel derivative is 8 × the gradient.
+const SOBEL_GAIN: f64 = 8.0;
+
 impl RimImage {
-    /// The gradient of `image` (8-bit, the search window; darker specimen when
-    /// `specimen_is_dark`) after a Gaussian of `sigma_px`, as gray levels per px (Sobel / 8).
+    /// The gradient of `image` (8-bit; darker specimen when `specimen_is_dark`) after a
+    /// Gaussian of `sigma_px`, as gray levels per px (3 × 3 Sobel / 8, both derivatives in one
+    /// pass).
     pub fn new(image: &Mat, sigma_px: f64, specimen_is_dark: bool) -> Result<Self, VisionError> {
         const OP: &str = "yolk rim (gradient)";
         let mut smooth = Mat::default();
@@ -71,45 +77,31 @@ impl RimImage {
             core::BORDER_REPLICATE,
         )
         .op(OP)?;
-        let sobel = |dx: i32, dy: i32| -> Result<Mat, VisionError> {
-            let mut out = Mat::default();
-            imgproc::sobel(
-                &smooth,
-                &mut out,
-                CV_32F,
-                dx,
-                dy,
-                3,
-                0.125,
-                0.0,
-                core::BORDER_REPLICATE,
-            )
-            .op(OP)?;
-            Ok(out)
-        };
+        let (mut dx, mut dy) = (Mat::default(), Mat::default());
+        imgproc::spatial_gradient(&smooth, &mut dx, &mut dy, 3, core::BORDER_REPLICATE).op(OP)?;
         let (width, height) = (smooth.cols(), smooth.rows());
-        let as_vec = |m: Mat| -> Result<Vec<f32>, VisionError> {
+        let as_vec = |m: Mat| -> Result<Vec<i16>, VisionError> {
             let m = if m.is_continuous() {
                 m
             } else {
                 m.try_clone().op(OP)?
             };
-            Ok(m.data_typed::<f32>().op(OP)?.to_vec())
+            Ok(m.data_typed::<i16>().op(OP)?.to_vec())
         };
-        let (gx, gy) = (as_vec(sobel(1, 0)?)?, as_vec(sobel(0, 1)?)?);
-        // Every NOISE_SAMPLE_STEP-th value: a window's tens of thousands of sampled gradients
-        // have the median of them all to well within its use (a three-σ floor).
-        let mut magnitudes: Vec<f32> = gx
+        let (gx, gy) = (as_vec(dx)?, as_vec(dy)?);
+        // Every NOISE_SAMPLE_STEP-th value: tens of thousands of sampled gradients have the
+        // median of them all to well within its use (a three-σ floor).
+        let mut magnitudes: Vec<u16> = gx
             .iter()
             .step_by(NOISE_SAMPLE_STEP)
-            .map(|v| v.abs())
+            .map(|v| v.unsigned_abs())
             .collect();
         let noise = if magnitudes.is_empty() {
             0.0
         } else {
             let mid = magnitudes.len() / 2;
-            let (_, median, _) = magnitudes.select_nth_unstable_by(mid, f32::total_cmp);
-            f64::from(*median) / 0.6745
+            let (_, median, _) = magnitudes.select_nth_unstable(mid);
+            f64::from(*median) / SOBEL_GAIN / 0.6745
         };
         let sign = if specimen_is_dark { -1.0 } else { 1.0 };
         Ok(Self {
@@ -178,8 +170,8 @@ impl RimImage {
     /// direction (cos, sin): minus the radial gradient of a specimen-bright image.
     fn outward_fall(&self, center: [f64; 2], r: f64, cos: f64, sin: f64) -> f64 {
         let (x, y) = (center[0] + r * cos, center[1] + r * sin);
-        let at = |grid: &[f32]| sample(grid, self.width, self.height, x, y);
-        -self.sign * (at(&self.gx) * cos + at(&self.gy) * sin)
+        let at = |grid: &[i16]| sample(grid, self.width, self.height, x, y);
+        -self.sign * (at(&self.gx) * cos + at(&self.gy) * sin) / SOBEL_GAIN
     }
 }
 
@@ -196,7 +188,7 @@ fn directions() -> impl Iterator<Item = (f64, f64)> {
 }
 
 /// Bilinear sample of a row-major `w` × `h` grid, border replicated.
-fn sample(data: &[f32], w: i32, h: i32, x: f64, y: f64) -> f64 {
+fn sample(data: &[i16], w: i32, h: i32, x: f64, y: f64) -> f64 {
     if w == 0 || h == 0 {
         return 0.0;
     }
