@@ -76,6 +76,8 @@ pub fn random_rig(seed: u64) -> anyhow::Result<SimImdRig> {
 /// One full run's figures, judged after it.
 struct Trial {
     phase_s: Vec<(ImdPhase, f64)>,
+    /// Pipette alignment's steps, s.
+    alignment_s: Vec<(&'static str, f64)>,
     off_axis_um: f64,
     success: bool,
     depth_um: f64,
@@ -117,11 +119,39 @@ fn full_trial(seed: u64, journal: &mut Journal) -> anyhow::Result<TrialResult> {
     let verdict = deliveries.last();
     Ok(Ok(Trial {
         phase_s: outcome.phase_s.clone(),
+        alignment_s: outcome.pipette.steps_s.clone(),
         off_axis_um: referee.off_axis_um_at(outcome.centering.stage_um),
         success: deliveries.len() == 1 && verdict.is_some_and(|v| v.success),
         depth_um: verdict.map_or(f64::NAN, |v| v.depth_um),
         rim_clearance_um: verdict.map_or(f64::NAN, |v| v.rim_clearance_um),
     }))
+}
+
+/// The median and p90 of each of pipette alignment's steps (0 in a trial that skipped it).
+fn print_alignment_steps(done: &[Trial]) {
+    let mut names: Vec<&str> = Vec::new();
+    for (name, _) in done.iter().flat_map(|t| &t.alignment_s) {
+        if !names.contains(name) {
+            names.push(name);
+        }
+    }
+    for name in names {
+        let v: Vec<f64> = done
+            .iter()
+            .map(|t| {
+                t.alignment_s
+                    .iter()
+                    .filter(|(n, _)| *n == name)
+                    .map(|(_, s)| s)
+                    .sum()
+            })
+            .collect();
+        println!(
+            "| · · {name} | {:.1} s | {:.1} s | | |",
+            quantile(&v, 0.5),
+            quantile(&v, 0.9)
+        );
+    }
 }
 
 fn quantile(v: &[f64], p: f64) -> f64 {
@@ -197,6 +227,9 @@ fn full_runs(trials: usize, seed: u64, journal_path: &std::path::Path) -> anyhow
             quantile(&v, 0.5),
             quantile(&v, 0.9)
         );
+        if *phase == ImdPhase::PipetteAlignment {
+            print_alignment_steps(&done);
+        }
     }
     let total: Vec<f64> = done.iter().map(|t| time(t, &ImdPhase::ALL)).collect();
     println!(

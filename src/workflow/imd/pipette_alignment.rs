@@ -20,6 +20,7 @@
 use super::centering::ScanFit;
 use super::focus_descent::{FocusError, FocusSearch, descend_to_focus};
 use super::tip::{TipError, TipSettings, locate_tip};
+use crate::devices::clock::Clock;
 use crate::devices::{Camera, DeviceError, Manipulator, MoveSpeed};
 use crate::tasks::Cancel;
 use crate::vision::VisionError;
@@ -120,6 +121,36 @@ pub struct PipetteAlignmentOutcome {
     pub descent_steps: usize,
     /// The manipulator's position at the end, µm.
     pub pipette_um: [f64; 3],
+    /// Rig time of each step, s, in the order they ran (corrections summed).
+    pub steps_s: Vec<(&'static str, f64)>,
+}
+
+/// Rig time of the alignment's steps: [`StepLaps::lap`] closes the current step.
+struct StepLaps<'c> {
+    clock: &'c dyn Clock,
+    last_s: f64,
+    steps_s: Vec<(&'static str, f64)>,
+}
+
+impl<'c> StepLaps<'c> {
+    fn start(clock: &'c dyn Clock) -> Self {
+        Self {
+            clock,
+            last_s: clock.now().as_secs_f64(),
+            steps_s: Vec::new(),
+        }
+    }
+
+    /// Records the rig time since the last lap as `step`, added to it when it ran before.
+    fn lap(&mut self, step: &'static str) {
+        let now = self.clock.now().as_secs_f64();
+        let s = now - self.last_s;
+        match self.steps_s.iter_mut().find(|(name, _)| *name == step) {
+            Some((_, total)) => *total += s,
+            None => self.steps_s.push((step, s)),
+        }
+        self.last_s = now;
+    }
 }
 
 /// Alignment failed; every device is at rest.
@@ -156,6 +187,8 @@ pub struct AlignmentDevices<'a> {
     pub stereoscope: &'a mut dyn Camera,
     /// The manipulator carrying the nano injector's pipette.
     pub pipette: &'a mut dyn Manipulator,
+    /// The rig clock (the steps' times).
+    pub clock: &'a dyn Clock,
 }
 
 /// Align the pipette over the gel (seed 000 III-D), from the holder centred on the axis and the
@@ -172,7 +205,9 @@ pub fn align_pipette(
     if (m[0][0] * m[1][1] - m[0][1] * m[1][0]).abs() < 1e-9 {
         return Err(PipetteAlignmentError::SingularMapping);
     }
+    let mut laps = StepLaps::start(d.clock);
     let gel = gel_to_margin(d, scan, settings, cancel, on_frame)?;
+    laps.lap("gel to the margin");
     let background = d.stereoscope.grab()?.image;
     let mut locator = BackgroundTipLocator::new(&background)?;
     let px = |um: f64| um / settings.gel.um_per_px;
@@ -198,9 +233,13 @@ pub fn align_pipette(
         start[1] + from_axis[1] - p[1] * 1e3,
         start[2] + settings.entry_height_um - p[2] * 1e3,
     ];
+    laps.lap("background frame");
     d.pipette.move_to_um(entry, MoveSpeed::Fast, cancel)?;
+    laps.lap("into the view");
     let tip = locate_tip(d.stereoscope, &mut locator, &settings.coarse_tip, cancel)?;
+    laps.lap("coarse tip");
     move_tip_to(d.pipette, &m, tip.tip_px, descent_px, cancel)?;
+    laps.lap("over the descent point");
 
     // Fine: down along Z until the tip is in focus, then over the target.
     let limits = FocusSearch {
@@ -219,10 +258,13 @@ pub fn align_pipette(
         on_frame,
     )?;
     let (blur, steps) = (focus.blur_px, focus.moves);
+    laps.lap("descent to focus");
     let mut up = d.pipette.position_um()?;
     up[2] += settings.approach_clearance_um;
     d.pipette.move_to_um(up, MoveSpeed::Fast, cancel)?;
+    laps.lap("lift");
     let mut tip = locate_tip(d.stereoscope, &mut locator, &settings.fine_tip, cancel)?;
+    laps.lap("fine tip");
     for correction in 0..=MAX_CORRECTIONS {
         if distance(tip.tip_px, target_px) <= settings.target_tolerance_px {
             return Ok(PipetteAlignmentOutcome {
@@ -232,6 +274,7 @@ pub fn align_pipette(
                 focus_blur_px: blur,
                 descent_steps: steps,
                 pipette_um: d.pipette.position_um()?,
+                steps_s: laps.steps_s,
             });
         }
         if correction == MAX_CORRECTIONS {
@@ -239,6 +282,7 @@ pub fn align_pipette(
         }
         move_tip_to(d.pipette, &m, tip.tip_px, target_px, cancel)?;
         tip = locate_tip(d.stereoscope, &mut locator, &settings.fine_tip, cancel)?;
+        laps.lap("corrections over the target");
     }
     Err(PipetteAlignmentError::OffTarget(distance(
         tip.tip_px, target_px,

@@ -444,21 +444,26 @@ impl Run<'_, '_> {
         s: &ImdRunSettings,
         centering: &CenteringOutcome,
     ) -> Result<PipetteAlignmentOutcome, PhaseError> {
+        let parking_from_s = self.now_s();
         park(self.d.pipette, s.park_um, self.cancel)?;
+        let park_s = self.now_s() - parking_from_s;
         let d = &mut *self.d;
         let mut devices = AlignmentDevices {
             stage: d.stage,
             stereoscope: d.stereoscope,
             pipette: d.pipette,
+            clock: d.clock,
         };
         let watch = &mut *self.watch;
-        Ok(align_pipette(
+        let mut outcome = align_pipette(
             &mut devices,
             &centering.fit,
             &s.pipette,
             self.cancel,
             &mut |m| watch.stereo_frame(m),
-        )?)
+        )?;
+        outcome.steps_s.insert(0, ("park", park_s));
+        Ok(outcome)
     }
 
     /// Into the gel, the intent committed, the injector fired, the delivery committed.
