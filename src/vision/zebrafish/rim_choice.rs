@@ -108,8 +108,13 @@ pub fn choose_by_rim(
     let mut scored: Vec<Scored> = Vec::new();
     for region in examined.iter().copied().chain([&around_expected]) {
         let roi = search.contrast.roi_of(region.rect());
-        let mut found = hough_circles(&search.contrast.smoothed, roi, &rim_settings, true)?;
-        found.truncate(p.rim_candidates);
+        let mut found = if p.rim_candidates > 0 {
+            let mut rim = hough_circles(&search.contrast.smoothed, roi, &rim_settings, true)?;
+            rim.truncate(p.rim_candidates);
+            rim
+        } else {
+            Vec::new()
+        };
         clock.lap("rim candidates (HoughCircles, low votes)");
         if let Some(yolk) = &search.yolk {
             found.extend(hough_circles(&yolk.smoothed, roi, seed_settings, true)?);

@@ -121,7 +121,8 @@ pub struct PipetteAlignmentOutcome {
     pub descent_steps: usize,
     /// The manipulator's position at the end, µm.
     pub pipette_um: [f64; 3],
-    /// Rig time of each step, s, in the order they ran (corrections summed).
+    /// Rig time of each step, s, in the order they ran (the moves over the target and their
+    /// checks summed).
     pub steps_s: Vec<(&'static str, f64)>,
 }
 
@@ -282,7 +283,7 @@ pub fn align_pipette(
         }
         move_tip_to(d.pipette, &m, tip.tip_px, target_px, cancel)?;
         tip = locate_tip(d.stereoscope, &mut locator, &settings.fine_tip, cancel)?;
-        laps.lap("corrections over the target");
+        laps.lap("over the target: moves and checks");
     }
     Err(PipetteAlignmentError::OffTarget(distance(
         tip.tip_px, target_px,
