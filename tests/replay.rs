@@ -376,8 +376,9 @@ fn replay_without_labels_writes_no_report() {
 }
 
 /// The report over the real KimmelNET development images (`../shared/real-images/kimmelnet`,
-/// GPL-3.0, read in place) against our hand labels, at about 9 µm/px. It prints the numbers
-/// only: the detector is being reworked, so no hit rate is asserted here.
+/// GPL-3.0, read in place) against our hand labels, at about 9 µm/px: at least the 39 of 43
+/// yolks hit on 2026-12-25 (at the 10 µm/px working scale), so a change that loses a real
+/// yolk fails here (where the images are; skipped elsewhere).
 #[test]
 fn replay_report_over_the_real_kimmelnet_set_when_present() {
     let images = root().join("../shared/real-images/kimmelnet");
@@ -413,4 +414,10 @@ fn replay_report_over_the_real_kimmelnet_set_when_present() {
     );
     assert_eq!(report["total"]["no_yolk"], 3);
     assert_eq!(report["ambiguous"]["images"], 13);
+    let hits = report["total"]["hits"].as_u64().unwrap();
+    assert!(hits >= 39, "{hits} of 43 real yolks hit, fewer than 39");
+    assert_eq!(
+        report["total"]["false_refusals"], 0,
+        "no labelled yolk refused"
+    );
 }
