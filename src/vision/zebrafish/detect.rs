@@ -20,7 +20,7 @@ use super::target::{Choice, Outcome, choose_target};
 use super::threshold::{ThresholdMode, binarize, choose_threshold, clamp_to_noise};
 use super::walls::{WallRules, reject_walls};
 use super::yolk_map::YolkMapSource;
-use crate::vision::error::VisionError;
+use crate::vision::error::{CvContext, VisionError};
 
 /// The image of every step, for the UI's step windows (seed 001 Fig. 1a-ii … viii).
 #[derive(Debug)]
@@ -39,8 +39,7 @@ pub struct StepImages {
     pub walls_removed: Option<Mat>,
     /// After the excessive dilation (Fig. 1a-vi).
     pub dilated: Mat,
-    /// The yolk map scored by the yolk test (of the whole frame; the search computes it only
-    /// inside its windows), when enabled.
+    /// The yolk map scored by the yolk test, when enabled.
     pub yolk_map: Option<Mat>,
     /// Colour frame with regions, ROI, circles and the target (Fig. 1a-viii), drawn on the
     /// frame itself.
@@ -100,10 +99,7 @@ fn run(frame: &Mat, p: &YolkParams, render: bool) -> Result<YolkDetection, Visio
             shrink,
             imgproc::INTER_AREA,
         )
-        .map_err(|source| VisionError::OpenCv {
-            op: "shrink to the working scale",
-            source,
-        })?;
+        .op("shrink to the working scale")?;
         clock.lap("shrink to the working scale");
         let up = f64::from(frame.cols()) / f64::from(small.cols().max(1));
         let working = YolkParams {
@@ -114,12 +110,7 @@ fn run(frame: &Mat, p: &YolkParams, render: bool) -> Result<YolkDetection, Visio
             ..p.clone()
         };
         let mut d = run_at_scale(&small, &working, render, clock)?;
-        d.scale_to_frame(
-            up,
-            frame
-                .size()
-                .map_err(|source| VisionError::OpenCv { op, source })?,
-        )?;
+        d.scale_to_frame(up, frame.size().op(op)?)?;
         d
     };
     if let Some(steps) = &mut d.steps {
@@ -174,12 +165,8 @@ impl StepImages {
     fn enlarge_to(&mut self, frame: Size) -> Result<(), VisionError> {
         let enlarge = |image: &mut Mat| -> Result<(), VisionError> {
             let mut out = Mat::default();
-            imgproc::resize(&*image, &mut out, frame, 0.0, 0.0, imgproc::INTER_NEAREST).map_err(
-                |source| VisionError::OpenCv {
-                    op: "step images at the frame's size",
-                    source,
-                },
-            )?;
+            imgproc::resize(&*image, &mut out, frame, 0.0, 0.0, imgproc::INTER_NEAREST)
+                .op("step images at the frame's size")?;
             *image = out;
             Ok(())
         };

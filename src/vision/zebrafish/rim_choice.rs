@@ -78,6 +78,7 @@ pub fn choose_by_rim(
         param2: p.rim_hough_votes,
         ..*seed_settings
     };
+    let distance = |a: [f64; 2], b: [f64; 2]| (a[0] - b[0]).hypot(a[1] - b[1]);
     let frame = inputs.rim_source.size().op(OP)?;
     let sigma_px = p.rim_smooth_um / (p.um_per_px * shrink);
     let expected = p.expected_center_px.unwrap_or([
@@ -127,9 +128,8 @@ pub fn choose_by_rim(
             // Regions overlap (the expected window holds the specimens of the regions
             // around it), and a circle found twice is scored once.
             let seen = |s: &Scored| {
-                let d = (s.local.center_px[0] - local.center_px[0])
-                    .hypot(s.local.center_px[1] - local.center_px[1]);
-                d <= SAME_CIRCLE_PX && (s.local.radius_px - local.radius_px).abs() <= SAME_CIRCLE_PX
+                distance(s.local.center_px, local.center_px) <= SAME_CIRCLE_PX
+                    && (s.local.radius_px - local.radius_px).abs() <= SAME_CIRCLE_PX
             };
             if scored.iter().any(seen) {
                 continue;
@@ -187,7 +187,6 @@ pub fn choose_by_rim(
     }
     let candidates: Vec<Candidate> = scored.iter().map(|s| s.frame).collect();
     let best = &scored[best];
-    let distance = |a: [f64; 2], b: [f64; 2]| (a[0] - b[0]).hypot(a[1] - b[1]);
     let chosen = scored
         .iter()
         .filter(|s| s.score.strength >= floor && eligible(s))

@@ -1,5 +1,5 @@
 //! The yolk map of the yolk test (robustness step after seed 001 Fig. 1a-vii): darkness and
-//! colour, computed only inside the windows the circle search looks at.
+//! colour, of the whole frame or of a window of it.
 
 use opencv::core::{self, CV_8U, Mat, Rect, Scalar, Size, Vector};
 use opencv::imgproc;
