@@ -44,32 +44,11 @@ fn the_centre_is_within_100_um_on_the_other_generator() {
     }
 }
 
-/// A known failure: with only 3 markers in the mosaic, this scan's centre was 377 µm off; its
-/// lines miss their centre by 52 µm RMS, so it is refused with that reason instead of trusted.
+/// Over 40 scans of the other generator, every one gives a centre within 100 µm: eq. 10 where
+/// enough whole markers are in view, the cavity's circle the markers' lines pass elsewhere.
 #[test]
-fn a_centre_whose_lines_disagree_is_refused_with_the_reason() {
-    let s = synth_scan(&SynthLook::random(3), 3).unwrap();
-    let scan = locate_holder(&s.tiles, s.um_per_px, &HolderParams::default()).unwrap();
-    let reason = scan.centre.expect_err("a centre 377 µm off is not trusted");
-    assert!(reason.contains("µm RMS"), "{reason}");
-    assert!(reason.contains("markers disagree"), "{reason}");
-    let trusting = HolderParams {
-        max_centre_rms_um: 1e3,
-        ..HolderParams::default()
-    };
-    let c = locate_holder(&s.tiles, s.um_per_px, &trusting)
-        .unwrap()
-        .centre
-        .expect("the centre the lines give");
-    assert!(c.rms_um > 40.0, "{c:?}");
-}
-
-/// Over 40 scans of the other generator: how many give a centre, how many of those are within
-/// 100 µm, and that none more than 100 µm off is trusted. Not every scan gives a centre: marker
-/// recall on this generator is short of the target (see the README).
-#[test]
-fn no_centre_more_than_100_um_off_is_trusted_over_40_scans_of_the_other_generator() {
-    let (mut found, mut refused) = (0, Vec::new());
+fn every_one_of_40_scans_of_the_other_generator_gives_a_centre_within_100_um() {
+    let (mut errors, mut from_cavity, mut missed) = (Vec::new(), 0, Vec::new());
     for seed in 0..40 {
         let s = synth_scan(&SynthLook::random(seed), seed).unwrap();
         let scan = locate_holder(&s.tiles, s.um_per_px, &HolderParams::default()).unwrap();
@@ -77,16 +56,20 @@ fn no_centre_more_than_100_um_off_is_trusted_over_40_scans_of_the_other_generato
             Ok(c) => {
                 let e = error_um(c.centre_mm, s.holder_center_mm);
                 assert!(e <= 100.0, "seed {seed}: {e:.1} µm off, trusted: {c:?}");
-                found += 1;
+                errors.push(e);
+                from_cavity += usize::from(c.from_cavity);
             }
-            Err(reason) => refused.push(format!("seed {seed}: {reason}")),
+            Err(reason) => missed.push(format!("seed {seed}: {reason}")),
         }
     }
+    errors.sort_by(f64::total_cmp);
     println!(
-        "{found} of 40 centres found; refused:\n{}",
-        refused.join("\n")
+        "{} of 40 centres ({from_cavity} from the cavity), median {:.1} µm, max {:.1} µm",
+        errors.len(),
+        errors[errors.len() / 2],
+        errors[errors.len() - 1]
     );
-    assert!(found >= 32, "{found} of 40 found");
+    assert!(missed.is_empty(), "no centre:\n{}", missed.join("\n"));
 }
 
 #[test]
@@ -124,7 +107,11 @@ fn replay_reports_every_scan_and_goes_on_past_broken_ones() {
             l["holder_center_mm"][1].as_f64().unwrap(),
         ];
         assert!(error_um(c, truth) <= 100.0, "{l}");
-        assert!(l["markers"].as_u64().unwrap() >= 3 && l["ms"].as_f64().unwrap() >= 0.0);
+        assert!(l["markers"].as_u64().unwrap() >= 2 && l["ms"].as_f64().unwrap() >= 0.0);
+        assert!(
+            ["markers", "cavity"].contains(&l["centre_from"].as_str().unwrap()),
+            "{l}"
+        );
     }
     let reason = |i: usize| {
         assert_eq!(lines[i]["found"], false, "{}", lines[i]);

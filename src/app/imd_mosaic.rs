@@ -1,7 +1,8 @@
 //! The IMD window's mosaic panel (issue 12 item 2; seed 000 eq. 5–10, Fig. 4): the centering's
-//! stitched 5 × 5 scan with each accepted marker ringed and the holder centre crossed, and a
-//! table of each consecutive pair's registration (the correction of the commanded move, the
-//! phase-correlation response and the RMS level difference over the overlap).
+//! stitched 5 × 5 scan with each accepted marker ringed, the cavity circled and the holder
+//! centre crossed, and a table of each consecutive pair's registration (the correction of the
+//! commanded move, the phase-correlation response and the RMS level difference over the
+//! overlap).
 
 use crate::runtime::imd::MosaicView;
 use egui::{Align, Align2, Color32, FontId, Rect, Stroke, TextureHandle, TextureOptions, Ui, Vec2};
@@ -11,6 +12,8 @@ use std::sync::Arc;
 const MARKER: Color32 = Color32::from_rgb(255, 220, 60);
 /// Holder centre colour.
 const CENTRE: Color32 = Color32::from_rgb(235, 50, 50);
+/// Cavity circle colour.
+const CAVITY: Color32 = Color32::from_rgb(60, 200, 230);
 
 /// The newest scan and its texture.
 #[derive(Default)]
@@ -52,6 +55,11 @@ impl MosaicPanel {
         }
         let (registered, pairs) = view.registered();
         let fit = match (&view.centre, view.fit) {
+            (Ok(_), Some((used, rms))) if view.centre_from_cavity => {
+                format!(
+                    "centre from the cavity's rim, {used} markers' lines within RMS {rms:.0} µm"
+                )
+            }
             (Ok(_), Some((used, rms))) => {
                 format!("centre from {used} markers' lines, RMS {rms:.0} µm")
             }
@@ -74,13 +82,16 @@ impl MosaicPanel {
     }
 }
 
-/// Ring each marker and cross the centre; `rect` is the image on screen, `scale` screen px per
-/// shown px.
+/// Ring each marker, draw the cavity's circle and cross the centre; `rect` is the image on
+/// screen, `scale` screen px per shown px.
 fn overlays_ui(ui: &Ui, rect: Rect, scale: f32, view: &MosaicView) {
     let painter = ui.painter_at(rect);
     let screen = |p: [f32; 2]| rect.min + Vec2::new(p[0], p[1]) * scale;
     for &m in &view.markers {
         painter.circle_stroke(screen(m), 7.0, Stroke::new(1.5, MARKER));
+    }
+    if let Some((c, r)) = view.cavity {
+        painter.circle_stroke(screen(c), r * scale, Stroke::new(1.5, CAVITY));
     }
     let Ok(c) = view.centre else {
         return;

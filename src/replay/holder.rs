@@ -4,8 +4,9 @@
 //! `manifest.json`:
 //! `{"um_per_px": 8.0, "tiles": [{"file": "tile_00.png", "row": 0, "col": 0, "center_mm": [x, y]}]}`,
 //! tile centres in stage mm, image +x along stage +x and image +y along stage +y. One line per
-//! scan: `{"scan": "scan00", "found": true, "holder_center_mm": [x, y], "markers": n, "ms": t}`
-//! or `{"scan": "scan00", "found": false, "reason": "..."}`. A missing or bad manifest, or a
+//! scan: `{"scan": "scan00", "found": true, "holder_center_mm": [x, y], "markers": n, "ms": t,
+//! "centre_from": "markers"}` (or `"cavity"`: the cavity's circle, which the n markers' lines
+//! pass) or `{"scan": "scan00", "found": false, "reason": "..."}`. A missing or bad manifest, or a
 //! missing or unreadable tile, is that scan's reason; the other scans go on.
 
 use crate::vision::holder::{HolderParams, Tile, locate_holder};
@@ -51,10 +52,12 @@ pub enum CentreRecord {
         found: bool,
         /// The holder centre, stage mm.
         holder_center_mm: [f64; 2],
-        /// Markers in the final fit of eq. 10.
+        /// Markers in the final fit of eq. 10, or whose lines pass the cavity's centre.
         markers: usize,
         /// Processing time (reading the tiles excluded), ms.
         ms: f64,
+        /// `"markers"` (eq. 10) or `"cavity"` (the cavity's circle the markers corroborate).
+        centre_from: &'static str,
     },
     /// No centre: why.
     NotFound {
@@ -198,6 +201,7 @@ pub fn replay_scan(dir: &Path, params: &HolderParams) -> CentreRecord {
             holder_center_mm: c.centre_mm,
             markers: c.markers_used,
             ms,
+            centre_from: if c.from_cavity { "cavity" } else { "markers" },
         },
         Err(reason) => not_found(format!("{reason} ({} markers found)", result.markers.len())),
     }

@@ -66,6 +66,7 @@ pub fn locate_gel(image: &Mat, params: &GelParams) -> Result<Option<GelSighting>
     nearest_circle(
         &smooth,
         &[(upper + 1.0, 255.0), (lower + 1.0, upper)],
+        None,
         params,
     )
 }
@@ -77,15 +78,50 @@ pub fn locate_gel(image: &Mat, params: &GelParams) -> Result<Option<GelSighting>
 /// circle of the cavity's size; `Ok(None)` when no region fits.
 pub fn locate_cavity(image: &Mat, params: &GelParams) -> Result<Option<GelSighting>, VisionError> {
     check(image, params)?;
-    let (smooth, upper) = smooth_green(image)?;
-    nearest_circle(&smooth, &[(0.0, f64::from(upper))], params)
+    let mut green = Mat::default();
+    core::extract_channel(image, &mut green, 1).op(OP)?;
+    cavity_in(&green, None, params)
+}
+
+/// [`locate_cavity`] in an 8-bit gray image of which only `seen` (8-bit, non-zero where the
+/// image shows the holder) is to be trusted: a region's border counts only inside `seen`, so a
+/// cavity cut by the edge of a stitched mosaic (seed 000 eq. 7) is fitted on the arc in view.
+/// Pixels outside `seen` should hold the resin's level.
+pub fn locate_cavity_in_gray(
+    gray: &Mat,
+    seen: &Mat,
+    params: &GelParams,
+) -> Result<Option<GelSighting>, VisionError> {
+    if gray.typ() != core::CV_8UC1 || seen.typ() != core::CV_8UC1 || gray.empty() {
+        return Err(VisionError::InvalidImage {
+            op: OP,
+            reason: format!(
+                "expected 8-bit gray and mask, got types {} and {}",
+                gray.typ(),
+                seen.typ()
+            ),
+        });
+    }
+    check_params(params)?;
+    cavity_in(gray, Some(seen), params)
+}
+
+fn cavity_in(
+    channel: &Mat,
+    seen: Option<&Mat>,
+    params: &GelParams,
+) -> Result<Option<GelSighting>, VisionError> {
+    let (smooth, upper) = smooth_channel(channel)?;
+    nearest_circle(&smooth, &[(0.0, f64::from(upper))], seen, params)
 }
 
 /// Of the [`circular_regions`] of `smooth` within each of `levels` (inclusive gray ranges, in
-/// order), the one whose radius is nearest `params.diameter_um` (the first of equals).
+/// order), the one whose radius is nearest `params.diameter_um` (the first of equals); border
+/// pixels count only inside `seen`, when given.
 fn nearest_circle(
     smooth: &Mat,
     levels: &[(f64, f64)],
+    seen: Option<&Mat>,
     params: &GelParams,
 ) -> Result<Option<GelSighting>, VisionError> {
     let r_expected = params.diameter_um / 2.0 / params.um_per_px;
@@ -94,7 +130,7 @@ fn nearest_circle(
         let mut mask = Mat::default();
         let (lo, hi) = (Scalar::all(from), Scalar::all(to));
         core::in_range(smooth, &lo, &hi, &mut mask).op(OP)?;
-        found.extend(circular_regions(&mask, r_expected, params)?);
+        found.extend(circular_regions(&mask, r_expected, seen, params)?);
     }
     let off = |c: &GelSighting| (c.radius_px - r_expected).abs();
     Ok(found.into_iter().min_by(|a, b| off(a).total_cmp(&off(b))))
@@ -107,6 +143,10 @@ fn check(image: &Mat, params: &GelParams) -> Result<(), VisionError> {
             reason: format!("expected 8-bit 3-channel BGR, got type {}", image.typ()),
         });
     }
+    check_params(params)
+}
+
+fn check_params(params: &GelParams) -> Result<(), VisionError> {
     let ok = params.um_per_px > 0.0
         && params.diameter_um > 0.0
         && (0.0..1.0).contains(&params.diameter_tolerance)
@@ -126,9 +166,14 @@ fn check(image: &Mat, params: &GelParams) -> Result<(), VisionError> {
 fn smooth_green(image: &Mat) -> Result<(Mat, u8), VisionError> {
     let mut green = Mat::default();
     core::extract_channel(image, &mut green, 1).op(OP)?;
+    smooth_channel(&green)
+}
+
+/// An 8-bit channel after a Gaussian of 3 px, and its Otsu level.
+fn smooth_channel(channel: &Mat) -> Result<(Mat, u8), VisionError> {
     let mut smooth = Mat::default();
     let zero = Size::new(0, 0);
-    imgproc::gaussian_blur(&green, &mut smooth, zero, 3.0, 3.0, core::BORDER_REFLECT).op(OP)?;
+    imgproc::gaussian_blur(channel, &mut smooth, zero, 3.0, 3.0, core::BORDER_REFLECT).op(OP)?;
     let upper = otsu_threshold(&histogram(&smooth)?, 0, 255);
     Ok((smooth, upper))
 }
@@ -154,11 +199,13 @@ pub fn medium_beyond_gel(image: &Mat, gel: &GelSighting) -> Result<Option<f64>, 
     Ok(None)
 }
 
-/// The regions of `mask` whose border (away from the frame's edge) fits a circle within the
-/// size tolerance of `r_expected` px, round, with the region's centroid inside it.
+/// The regions of `mask` whose border (away from the frame's edge, and inside `seen` when
+/// given) fits a circle within the size tolerance of `r_expected` px, round, with the region's
+/// centroid inside it.
 fn circular_regions(
     mask: &Mat,
     r_expected: f64,
+    seen: Option<&Mat>,
     params: &GelParams,
 ) -> Result<Vec<GelSighting>, VisionError> {
     let mut contours = Vector::<Vector<Point>>::new();
@@ -177,9 +224,13 @@ fn circular_regions(
         if area < 0.1 * std::f64::consts::PI * r_expected * r_expected {
             continue;
         }
+        let in_view = |p: &Point| match seen {
+            Some(seen) => seen.at_2d::<u8>(p.y, p.x).is_ok_and(|v| *v > 0),
+            None => true,
+        };
         let border: Vec<[f64; 2]> = contour
             .iter()
-            .filter(|p| p.x > 2 && p.y > 2 && p.x < w - 3 && p.y < h - 3)
+            .filter(|p| p.x > 2 && p.y > 2 && p.x < w - 3 && p.y < h - 3 && in_view(p))
             .map(|p| [f64::from(p.x), f64::from(p.y)])
             .collect();
         if border.len() < params.min_border_px.max(3) {

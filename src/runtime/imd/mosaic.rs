@@ -1,7 +1,7 @@
 //! The centering's stitched scan as the IMD window shows it (issue 12 item 2; seed 000 eq. 5–7
 //! and Fig. 4): the mosaic scaled down to at most 640 px wide, each accepted marker's centroid,
-//! the least-squares holder centre of eq. 10 when there is one, and each consecutive pair's
-//! registration residual.
+//! the cavity's circle where its rim is in view, the holder centre (eq. 10, or the cavity's)
+//! when there is one, and each consecutive pair's registration residual.
 
 use super::shown::shrink;
 use crate::runtime::grabber::mat_to_color_image;
@@ -21,6 +21,10 @@ pub struct MosaicView {
     pub centre: Result<[f32; 2], String>,
     /// Markers whose lines entered the centre's fit, and their RMS distance from it, µm.
     pub fit: Option<(usize, f64)>,
+    /// The centre is the cavity's, which those markers' lines corroborate.
+    pub centre_from_cavity: bool,
+    /// The cavity's circle (centre, radius), when its rim is in view.
+    pub cavity: Option<([f32; 2], f32)>,
     /// Each consecutive pair's registration, in scan order (eq. 5).
     pub pairs: Vec<PairResidual>,
 }
@@ -47,6 +51,11 @@ impl MosaicView {
                 .as_ref()
                 .ok()
                 .map(|c| (c.markers_used, c.rms_um)),
+            centre_from_cavity: scan.centre.as_ref().is_ok_and(|c| c.from_cavity),
+            cavity: scan.cavity.as_ref().map(|c| {
+                let r = c.radius_um / mosaic.um_per_px * scale;
+                (px(mosaic.px_from_stage_mm(c.centre_mm)), r as f32)
+            }),
             pairs: mosaic.pairs.clone(),
         })
     }
@@ -77,6 +86,7 @@ mod tests {
                 placements: Vec::new(),
             },
             markers: Vec::new(),
+            cavity: None,
             centre,
         }
     }
@@ -87,6 +97,7 @@ mod tests {
             centre_mm: [0.0, 0.0],
             markers_used: 7,
             rms_um: 12.5,
+            from_cavity: false,
         };
         let view = MosaicView::of(&scan(1280, Ok(centre))).unwrap();
         assert_eq!(view.image.size, [640, 320]);

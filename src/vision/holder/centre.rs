@@ -44,6 +44,9 @@ pub struct HolderCentre {
     pub markers_used: usize,
     /// RMS distance of those lines from the centre, µm.
     pub rms_um: f64,
+    /// The centre is the cavity's circle, which those markers' lines corroborate
+    /// ([`super::cavity::centre_with_cavity`]); otherwise it is eq. 10's.
+    pub from_cavity: bool,
 }
 
 /// Algorithm 1 for one contour (mosaic px), then the line in the stage frame. `None` when no
@@ -164,13 +167,15 @@ fn circle_end_sign(
 
 /// The holder centre (seed 000 eq. 10, w_i = 1) from the markers' orthogonal lines, dropping one
 /// at a time the line farthest from the centre while it is beyond `max_line_residual_um` or the
-/// centre lies behind its marker (against the circle end); refused when the lines left miss
-/// their centre by more than `max_centre_rms_um` RMS. `Err` says why there is no centre.
+/// centre lies behind its marker (against the circle end), and while the lines miss their
+/// centre by more than `max_centre_rms_um` RMS with more than `min_markers` left (one misread
+/// marker among agreeing ones); refused when the `min_markers` left still miss it by that much.
+/// `Err` says why there is no centre.
 pub fn locate_centre(
     markers: &[FoundMarker],
     params: &HolderParams,
 ) -> Result<HolderCentre, String> {
-    let mut lines: Vec<&super::OrthogonalLine> = markers.iter().map(|m| &m.line).collect();
+    let mut lines: Vec<&OrthogonalLine> = markers.iter().map(|m| &m.line).collect();
     loop {
         if lines.len() < params.min_markers {
             return Err(format!(
@@ -180,12 +185,7 @@ pub fn locate_centre(
             ));
         }
         let centre = least_squares(&lines)?;
-        let badness = |l: &super::OrthogonalLine| {
-            let r = (l.normal[0] * centre[0] + l.normal[1] * centre[1] + l.c0_mm).abs() * 1e3;
-            let ahead = (centre[0] - l.through_mm[0]) * l.inward[0]
-                + (centre[1] - l.through_mm[1]) * l.inward[1];
-            if ahead <= 0.0 { f64::INFINITY } else { r }
-        };
+        let badness = |l: &OrthogonalLine| line_badness_um(l, centre);
         let (worst, bad) = lines
             .iter()
             .enumerate()
@@ -197,6 +197,10 @@ pub fn locate_centre(
         }
         let ss: f64 = lines.iter().map(|l| badness(l).powi(2)).sum();
         let rms_um = (ss / lines.len() as f64).sqrt();
+        if rms_um > params.max_centre_rms_um && lines.len() > params.min_markers {
+            lines.remove(worst);
+            continue;
+        }
         if rms_um > params.max_centre_rms_um {
             return Err(format!(
                 "the {} markers' lines miss their common centre by {rms_um:.0} µm RMS (at most \
@@ -209,13 +213,23 @@ pub fn locate_centre(
             centre_mm: centre,
             markers_used: lines.len(),
             rms_um,
+            from_cavity: false,
         });
     }
 }
 
+/// The distance of `centre` (stage mm) from the marker's line, µm; infinite when `centre` lies
+/// behind the marker (against its circle end, which points inward).
+pub(super) fn line_badness_um(l: &OrthogonalLine, centre: [f64; 2]) -> f64 {
+    let r = (l.normal[0] * centre[0] + l.normal[1] * centre[1] + l.c0_mm).abs() * 1e3;
+    let ahead =
+        (centre[0] - l.through_mm[0]) * l.inward[0] + (centre[1] - l.through_mm[1]) * l.inward[1];
+    if ahead <= 0.0 { f64::INFINITY } else { r }
+}
+
 /// Eq. 10: the normal equations of Σ (a x + b y + c)², refused when the lines are too close to
 /// parallel (smallest eigenvalue below 3 % of the mean).
-fn least_squares(lines: &[&super::OrthogonalLine]) -> Result<[f64; 2], String> {
+fn least_squares(lines: &[&OrthogonalLine]) -> Result<[f64; 2], String> {
     let (mut saa, mut sab, mut sbb, mut sac, mut sbc) = (0.0, 0.0, 0.0, 0.0, 0.0);
     for l in lines {
         let [a, b] = l.normal;

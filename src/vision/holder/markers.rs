@@ -171,7 +171,7 @@ pub fn find_markers(
     template: &MarkerTemplate,
     params: &HolderParams,
 ) -> Result<Vec<FoundMarker>, VisionError> {
-    let mask = marker_mask(mosaic, params)?;
+    let (mask, ratio) = marker_mask(mosaic, params)?;
     let mut inside = Mat::default();
     let k3 = imgproc::get_structuring_element_def(imgproc::MORPH_RECT, Size::new(7, 7)).op(OP)?;
     imgproc::erode_def(&mosaic.valid, &mut inside, &k3).op(OP)?;
@@ -184,11 +184,20 @@ pub fn find_markers(
     )
     .op(OP)?;
     let mut accepted: Vec<(FoundMarker, Rect)> = Vec::new();
+    let in_range =
+        |m: &core::Moments| (0.6 * template.area_px..1.5 * template.area_px).contains(&m.m00);
     for c in contours {
         let m = imgproc::moments(&c, false).op(OP)?;
-        if !(0.6 * template.area_px..1.5 * template.area_px).contains(&m.m00) {
+        if !in_range(&m) {
             continue;
         }
+        let (c, m) = match at_half_depth(&ratio, &c, params)? {
+            Some(r) => {
+                let rm = imgproc::moments(&r, false).op(OP)?;
+                if in_range(&rm) { (r, rm) } else { (c, m) }
+            }
+            None => (c, m),
+        };
         let mut whole = true;
         for p in &c {
             whole &= *inside.at_2d::<u8>(p.y, p.x).op(OP)? > 0;
@@ -235,8 +244,9 @@ fn iou(a: Rect, b: Rect) -> f64 {
 }
 
 /// 255 where the mosaic is darker than `marker_ratio` of its grey closing (the resin level with
-/// the markers filled in), inside the mosaic; outside counts as resin.
-fn marker_mask(mosaic: &Mosaic, params: &HolderParams) -> Result<Mat, VisionError> {
+/// the markers filled in), inside the mosaic (outside counts as resin); and the ratio of the
+/// mosaic to that closing (32-bit float, 1 on the resin).
+fn marker_mask(mosaic: &Mosaic, params: &HolderParams) -> Result<(Mat, Mat), VisionError> {
     let img = &mosaic.image;
     let mut filled = img.clone();
     let mut outside = Mat::default();
@@ -265,7 +275,81 @@ fn marker_mask(mosaic: &Mosaic, params: &HolderParams) -> Result<Mat, VisionErro
     .op(OP)?;
     let mut dark8 = Mat::default();
     dark.convert_to(&mut dark8, core::CV_8U, 1.0, 0.0).op(OP)?;
-    pore_smoothing(&dark8, params)
+    Ok((pore_smoothing(&dark8, params)?, ratio))
+}
+
+/// The marker's contour redrawn at half its depth: the ratio image around `contour`
+/// (half a bar's width of margin) thresholded halfway between the resin (1) and the median
+/// ratio inside the contour, then [`pore_smoothing`]. A blurred edge crosses that level where
+/// the edge truly is, whatever the marker's contrast; the fixed `marker_ratio` puts it outside
+/// a dark marker's edge and inside a pale one's, and the marker comes out fat or thin for
+/// eq. 9 (the other generator's markers at 45 % of the resin came out 2–3 % fat and scored
+/// 0.107–0.122, just above τ). `None` when nothing is left at that level.
+fn at_half_depth(
+    ratio: &Mat,
+    contour: &Vector<Point>,
+    params: &HolderParams,
+) -> Result<Option<Vector<Point>>, VisionError> {
+    let rect = imgproc::bounding_rect(contour).op(OP)?;
+    let margin = (0.5 * params.cross_width_um / params.analysis_um_per_px).ceil() as i32;
+    let frame = Rect::new(0, 0, ratio.cols(), ratio.rows());
+    let grown = Rect::new(
+        rect.x - margin,
+        rect.y - margin,
+        rect.width + 2 * margin,
+        rect.height + 2 * margin,
+    ) & frame;
+    let mut inside =
+        Mat::new_rows_cols_with_default(grown.height, grown.width, core::CV_8UC1, Scalar::all(0.0))
+            .op(OP)?;
+    let polys = Vector::<Vector<Point>>::from_iter([contour.clone()]);
+    let offset = Point::new(-grown.x, -grown.y);
+    imgproc::fill_poly(
+        &mut inside,
+        &polys,
+        Scalar::all(255.0),
+        imgproc::LINE_8,
+        0,
+        offset,
+    )
+    .op(OP)?;
+    let crop = ratio.roi(grown).op(OP)?;
+    let mut levels = Vec::new();
+    for y in 0..grown.height {
+        let (r, m) = (
+            crop.at_row::<f32>(y).op(OP)?,
+            inside.at_row::<u8>(y).op(OP)?,
+        );
+        levels.extend(r.iter().zip(m).filter(|(_, m)| **m > 0).map(|(r, _)| *r));
+    }
+    if levels.is_empty() {
+        return Ok(None);
+    }
+    let mid = levels.len() / 2;
+    let median = *levels.select_nth_unstable_by(mid, f32::total_cmp).1;
+    let level = 0.5 * (1.0 + f64::from(median));
+    let mut dark = Mat::default();
+    imgproc::threshold(&crop, &mut dark, level, 255.0, imgproc::THRESH_BINARY_INV).op(OP)?;
+    let mut dark8 = Mat::default();
+    dark.convert_to(&mut dark8, core::CV_8U, 1.0, 0.0).op(OP)?;
+    let cleaned = pore_smoothing(&dark8, params)?;
+    let mut found = Vector::<Vector<Point>>::new();
+    imgproc::find_contours(
+        &cleaned,
+        &mut found,
+        imgproc::RETR_EXTERNAL,
+        imgproc::CHAIN_APPROX_NONE,
+        Point::new(grown.x, grown.y),
+    )
+    .op(OP)?;
+    let mut best: Option<(f64, Vector<Point>)> = None;
+    for c in found {
+        let area = imgproc::contour_area_def(&c).op(OP)?;
+        if best.as_ref().is_none_or(|(a, _)| area > *a) {
+            best = Some((area, c));
+        }
+    }
+    Ok(best.map(|(_, c)| c))
 }
 
 /// An opening then a closing by a disc a quarter of the bar's width: specks and dark

@@ -24,6 +24,7 @@
 //! - **Inward direction**: the circle end. The marker's mirror axis is its major principal
 //!   axis; of its two ends, the circle's carries more area far from the centroid.
 
+pub mod cavity;
 pub mod centre;
 pub mod markers;
 pub mod stitch;
@@ -34,6 +35,7 @@ mod tests;
 use crate::vision::error::VisionError;
 use opencv::core::Mat;
 
+pub use cavity::{CavitySighting, centre_with_cavity, find_cavity};
 pub use centre::{HolderCentre, OrthogonalLine, locate_centre};
 pub use markers::{FoundMarker, MarkerTemplate, find_markers};
 pub use stitch::{Mosaic, PairResidual, Tile, TilePlacement, stitch_tiles};
@@ -72,6 +74,12 @@ pub struct HolderParams {
     /// disagree (a marker misread, or a mosaic torn by a bad registration) and the centre is
     /// refused rather than trusted.
     pub max_centre_rms_um: f64,
+    /// Diameter of the holder's central cavity, µm (7 mm).
+    pub cavity_diameter_um: f64,
+    /// Least fraction of the cavity's circumference in view for its circle to count.
+    pub min_cavity_arc: f64,
+    /// Fewest markers whose lines must pass the cavity's centre for it to be the holder's.
+    pub min_cavity_markers: usize,
 }
 
 impl Default for HolderParams {
@@ -80,7 +88,8 @@ impl Default for HolderParams {
     /// corrections up to 300 µm, response ≥ 0.05, lines within 250 µm, at least 3 markers,
     /// lines at most 40 µm RMS from the centre (good scans: ≤ 26 µm on the stereoscope
     /// renderer, ≤ 33 µm on the other generator, seeds 0–39; the three of those that were
-    /// 105–377 µm off had 52–67 µm).
+    /// 105–377 µm off had 52–67 µm); the 7 mm cavity (II-C) when at least half its rim is in
+    /// view and 2 markers' lines pass it.
     fn default() -> Self {
         Self {
             analysis_um_per_px: 20.0,
@@ -96,6 +105,9 @@ impl Default for HolderParams {
             max_line_residual_um: 250.0,
             min_markers: 3,
             max_centre_rms_um: 40.0,
+            cavity_diameter_um: 7_000.0,
+            min_cavity_arc: 0.5,
+            min_cavity_markers: 2,
         }
     }
 }
@@ -116,6 +128,9 @@ impl HolderParams {
             && self.max_line_residual_um > 0.0
             && self.max_centre_rms_um > 0.0
             && self.min_markers >= 2
+            && self.min_cavity_markers >= 1
+            && self.cavity_diameter_um > 0.0
+            && (0.0..=1.0).contains(&self.min_cavity_arc)
             && [
                 self.analysis_um_per_px,
                 self.cross_arm_um,
@@ -123,6 +138,7 @@ impl HolderParams {
                 self.max_correction_um,
                 self.max_line_residual_um,
                 self.max_centre_rms_um,
+                self.cavity_diameter_um,
             ]
             .iter()
             .all(|v| v.is_finite() && *v < 1e6);
@@ -143,13 +159,16 @@ pub struct HolderScan {
     pub mosaic: Mosaic,
     /// The markers accepted after NMS, with their orthogonal lines.
     pub markers: Vec<FoundMarker>,
+    /// The cavity's circle, when enough of its rim is in view.
+    pub cavity: Option<CavitySighting>,
     /// The centre, or why there is none.
     pub centre: Result<HolderCentre, String>,
 }
 
 /// Stitch `tiles` (each of `um_per_px`), find the markers and the holder centre (seed 000
-/// III-C, eq. 5–10). "No centre" (too few markers, lines that do not meet) is a result in
-/// [`HolderScan::centre`]; only bad input or a failed OpenCV call is an error.
+/// III-C, eq. 5–10), and the cavity where its rim is in view ([`centre_with_cavity`]). "No
+/// centre" (too few markers, lines that do not meet) is a result in [`HolderScan::centre`];
+/// only bad input or a failed OpenCV call is an error.
 pub fn locate_holder(
     tiles: &[Tile],
     um_per_px: f64,
@@ -159,10 +178,18 @@ pub fn locate_holder(
     let mosaic = stitch_tiles(tiles, um_per_px, params)?;
     let template = MarkerTemplate::new(params)?;
     let markers = find_markers(&mosaic, &template, params)?;
-    let centre = locate_centre(&markers, params);
+    let cavity = find_cavity(&mosaic, params)?;
+    let lines: Vec<&OrthogonalLine> = markers.iter().map(|m| &m.line).collect();
+    let centre = centre_with_cavity(
+        &lines,
+        locate_centre(&markers, params),
+        cavity.as_ref(),
+        params,
+    );
     Ok(HolderScan {
         mosaic,
         markers,
+        cavity,
         centre,
     })
 }

@@ -307,8 +307,16 @@ fn register_pair(
     if ow < MIN_OVERLAP_PX || oh < MIN_OVERLAP_PX {
         return Ok((d0, pair));
     }
-    let ra = Rect::new(di[0].max(0), di[1].max(0), ow, oh);
-    let rb = Rect::new((-di[0]).max(0), (-di[1]).max(0), ow, oh);
+    let (ew, eh) = (even_dft_size(ow)?, even_dft_size(oh)?);
+    let inset = [(ow - ew) / 2, (oh - eh) / 2];
+    let ra = Rect::new(di[0].max(0) + inset[0], di[1].max(0) + inset[1], ew, eh);
+    let rb = Rect::new(
+        (-di[0]).max(0) + inset[0],
+        (-di[1]).max(0) + inset[1],
+        ew,
+        eh,
+    );
+    let (ow, oh) = (ew, eh);
     let (ca, cb) = (a.roi(ra).op(OP)?, b.roi(rb).op(OP)?);
     let (ca, cb) = (high_pass(&ca)?, high_pass(&cb)?);
     let mut window = Mat::default();
@@ -331,6 +339,22 @@ fn register_pair(
         [d[0] - f64::from(di[0]), d[1] - f64::from(di[1])],
     )?);
     Ok((d, pair))
+}
+
+/// The largest size up to `n` that is even and its own optimal DFT size. OpenCV 4.6's
+/// `phaseCorrelate` pads to the optimal DFT size, and where that is odd it reports half a pixel
+/// of shift between identical images (measured: a 221 or 222 px wide overlap, padded to 225,
+/// gives 0.5 px; chained over a serpentine of 24 pairs, that put the other generator's mosaics
+/// 100 µm out at the ends).
+fn even_dft_size(n: i32) -> Result<i32, VisionError> {
+    let mut m = n;
+    while m > 2 {
+        if m % 2 == 0 && core::get_optimal_dft_size(m).op(OP)? == m {
+            return Ok(m);
+        }
+        m -= 1;
+    }
+    Ok(n)
 }
 
 /// `img` minus its Gaussian blur of [`HIGH_PASS_SIGMA_PX`]: the light's vignetting and
@@ -448,4 +472,35 @@ fn border_weight(size: Size) -> Result<Mat, VisionError> {
         .map(|y| wx.iter().map(|x| x * y).collect())
         .collect();
     Mat::from_slice_2d(&rows).op(OP)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_tile_registers_on_itself_with_no_correction_whatever_the_overlap_width() {
+        assert_eq!(even_dft_size(221).unwrap(), 216);
+        assert_eq!(even_dft_size(250).unwrap(), 250);
+        let params = HolderParams::default();
+        for width in [221, 222, 250, 301] {
+            let mut noise =
+                Mat::new_rows_cols_with_default(150, width, core::CV_32F, Scalar::all(0.0))
+                    .unwrap();
+            core::randn(&mut noise, &Scalar::all(128.0), &Scalar::all(40.0)).unwrap();
+            let mut tile = Mat::default();
+            imgproc::gaussian_blur(
+                &noise,
+                &mut tile,
+                Size::new(0, 0),
+                2.0,
+                2.0,
+                core::BORDER_REFLECT,
+            )
+            .unwrap();
+            let (d, pair) = register_pair(&tile, &tile, [0.0, 0.0], &params).unwrap();
+            assert!(pair.registered, "{width} px: {pair:?}");
+            assert!(d[0].abs() < 0.02 && d[1].abs() < 0.02, "{width} px: {d:?}");
+        }
+    }
 }

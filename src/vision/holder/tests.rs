@@ -2,6 +2,7 @@
 //! 10 on exact data, Algorithm 1 on a drawn marker, and the registration against the second
 //! generator's true tile positions.
 
+use super::cavity::{CavitySighting, centre_with_cavity};
 use super::centre::{OrthogonalLine, locate_centre};
 use super::markers::hu_distance;
 use super::*;
@@ -84,6 +85,85 @@ fn eq_10_meets_exact_lines_and_drops_a_wrong_one() {
 }
 
 #[test]
+fn one_misread_marker_among_agreeing_ones_is_dropped_and_disagreeing_lines_are_refused() {
+    let params = HolderParams::default();
+    let c = [1.5, -2.0];
+    let mut markers: Vec<FoundMarker> = [[14.0, -2.0], [1.5, 11.0], [-8.0, 7.0], [10.0, 8.0]]
+        .into_iter()
+        .map(|p| line_through(p, c))
+        .collect();
+    // A line 150 µm off: within `max_line_residual_um`, but it alone spoils the RMS.
+    markers.push(line_through([-9.0, -9.0], [c[0] + 0.15, c[1] - 0.15]));
+    let found = locate_centre(&markers, &params).unwrap();
+    assert_eq!(found.markers_used, 4);
+    assert!((found.centre_mm[0] - c[0]).hypot(found.centre_mm[1] - c[1]) < 1e-9);
+    // Three lines that miss one another by ~100 µm: no line to drop, refused with the reason.
+    let apart = [
+        line_through([14.0, -2.0], [c[0], c[1] + 0.1]),
+        line_through([1.5, 11.0], [c[0] + 0.1, c[1]]),
+        line_through([-8.0, 7.0], [c[0] - 0.1, c[1] - 0.1]),
+    ];
+    let reason = locate_centre(&apart, &params).unwrap_err();
+    assert!(reason.contains("markers disagree"), "{reason}");
+}
+
+#[test]
+fn the_cavity_is_the_centre_where_the_markers_lines_pass_it() {
+    let params = HolderParams::default();
+    let c = [1.5, -2.0];
+    let cavity = CavitySighting {
+        centre_mm: [c[0] + 0.01, c[1]],
+        radius_um: 3_500.0,
+        rms_um: 5.0,
+        arc_fraction: 0.7,
+    };
+    let two: Vec<FoundMarker> = [[14.0, -2.0], [1.5, 11.0]]
+        .into_iter()
+        .map(|p| line_through(p, c))
+        .collect();
+    let lines = |m: &[FoundMarker]| m.iter().map(|m| m.line.clone()).collect::<Vec<_>>();
+    fn refs(l: &[OrthogonalLine]) -> Vec<&OrthogonalLine> {
+        l.iter().collect()
+    }
+    let two_lines = lines(&two);
+    let by_markers = locate_centre(&two, &params);
+    assert!(
+        by_markers.is_err(),
+        "2 markers are too few for eq. 10 alone"
+    );
+    let found = centre_with_cavity(&refs(&two_lines), by_markers, Some(&cavity), &params).unwrap();
+    assert!(found.from_cavity);
+    assert_eq!((found.centre_mm, found.markers_used), (cavity.centre_mm, 2));
+    // Lines that miss the cavity by 400 µm do not corroborate it.
+    let far = CavitySighting {
+        centre_mm: [c[0] + 0.4, c[1] + 0.4],
+        ..cavity.clone()
+    };
+    let none = centre_with_cavity(
+        &refs(&two_lines),
+        locate_centre(&two, &params),
+        Some(&far),
+        &params,
+    );
+    assert!(none.is_err(), "{none:?}");
+    // Where the markers alone give a centre 400 µm from the cavity's, theirs is kept.
+    let four: Vec<FoundMarker> = [[14.0, -2.0], [1.5, 11.0], [-8.0, 7.0], [10.0, 8.0]]
+        .into_iter()
+        .map(|p| line_through(p, [c[0] + 0.4, c[1] + 0.4]))
+        .collect();
+    let four_lines = lines(&four);
+    let kept = centre_with_cavity(
+        &refs(&four_lines),
+        locate_centre(&four, &params),
+        Some(&cavity),
+        &params,
+    )
+    .unwrap();
+    assert!(!kept.from_cavity);
+    assert_eq!(kept.markers_used, 4);
+}
+
+#[test]
 fn registration_recovers_the_true_tile_positions_and_markers_point_inward() {
     let look = SynthLook::random(3);
     let scan = synth_scan(&look, 3).unwrap();
@@ -102,9 +182,10 @@ fn registration_recovers_the_true_tile_positions_and_markers_point_inward() {
         for i in 0..2 {
             let truth_um = ((tb[i] - ta[i]) - (cb[i] - ca[i])) * 1e3;
             let err = p.correction_um[i] - truth_um;
-            // One analysis pixel (20 µm): OpenCV's sub-pixel peak is biased by up to ~0.7 px.
+            // Under an analysis pixel (20 µm); before the even DFT sizes, overlaps padded to
+            // an odd size were off by half a pixel each.
             assert!(
-                err.abs() < 20.0,
+                err.abs() < 16.0,
                 "pair {p:?}: true correction {truth_um:.1} µm"
             );
             errors.push(err.abs());

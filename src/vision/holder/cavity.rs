@@ -1,0 +1,100 @@
+//! The holder's central cavity in the mosaic, our step beyond seed 000 III-C (issue 12 item 4):
+//! the 7 mm cavity sits at the holder's centre (II-C), so where its rim is in view its circle
+//! gives the centre directly, and the markers' lines of eq. 10 check it. A scan with too few
+//! whole markers (the mosaic's edge cuts them), or whose lines disagree by a few tens of µm,
+//! still gets a centre the markers corroborate.
+
+use super::centre::{HolderCentre, OrthogonalLine, line_badness_um};
+use super::stitch::Mosaic;
+use super::{HolderParams, OP};
+use crate::vision::error::{CvContext, VisionError};
+use crate::vision::gel::{GelParams, locate_cavity_in_gray};
+use opencv::core::{self, Mat, Scalar, Size};
+use opencv::imgproc;
+use opencv::prelude::*;
+
+/// The cavity's circle found in the mosaic.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct CavitySighting {
+    /// Its centre, stage mm.
+    pub centre_mm: [f64; 2],
+    /// Its radius, µm.
+    pub radius_um: f64,
+    /// RMS distance of its border from the circle, µm.
+    pub rms_um: f64,
+    /// Fraction of the circumference whose border was in view and fitted.
+    pub arc_fraction: f64,
+}
+
+/// The cavity's rim in the mosaic: [`locate_cavity_in_gray`] (the region at or below Otsu's
+/// level whose border fits a circle of `cavity_diameter_um` within 15 %), the border counted
+/// only where the mosaic has tiles (the rest filled with the resin's level), and kept when at
+/// least `min_cavity_arc` of the circumference was fitted.
+pub fn find_cavity(
+    mosaic: &Mosaic,
+    params: &HolderParams,
+) -> Result<Option<CavitySighting>, VisionError> {
+    let mut gray = mosaic.to_gray8()?;
+    let mut outside = Mat::default();
+    core::bitwise_not_def(&mosaic.valid, &mut outside).op(OP)?;
+    let mut resin = 0.0;
+    core::min_max_loc(&gray, None, Some(&mut resin), None, None, &mosaic.valid).op(OP)?;
+    gray.set_to(&Scalar::all(resin), &outside).op(OP)?;
+    let mut seen = Mat::default();
+    let margin =
+        imgproc::get_structuring_element_def(imgproc::MORPH_RECT, Size::new(9, 9)).op(OP)?;
+    imgproc::erode_def(&mosaic.valid, &mut seen, &margin).op(OP)?;
+    let r_px = params.cavity_diameter_um / 2.0 / mosaic.um_per_px;
+    let circumference_px = std::f64::consts::TAU * r_px;
+    let gel = GelParams {
+        um_per_px: mosaic.um_per_px,
+        diameter_um: params.cavity_diameter_um,
+        diameter_tolerance: 0.15,
+        min_border_px: (params.min_cavity_arc * circumference_px).ceil() as usize,
+    };
+    Ok(
+        locate_cavity_in_gray(&gray, &seen, &gel)?.map(|c| CavitySighting {
+            centre_mm: mosaic.stage_mm_from_px(c.centre_px),
+            radius_um: c.radius_px * mosaic.um_per_px,
+            rms_um: c.rms_px * mosaic.um_per_px,
+            arc_fraction: (c.border_px as f64 / circumference_px).min(1.0),
+        }),
+    )
+}
+
+/// The centre with the cavity in view: the cavity's centre when at least `min_cavity_markers`
+/// marker lines pass it within `max_line_residual_um` (ahead of their marker) and, when the
+/// markers alone gave a centre, that centre lies within `max_line_residual_um` of it; the
+/// markers' own result otherwise (no cavity, or the two disagree: the seed's method decides).
+pub fn centre_with_cavity(
+    lines: &[&OrthogonalLine],
+    by_markers: Result<HolderCentre, String>,
+    cavity: Option<&CavitySighting>,
+    params: &HolderParams,
+) -> Result<HolderCentre, String> {
+    let Some(cavity) = cavity else {
+        return by_markers;
+    };
+    let c = cavity.centre_mm;
+    if let Ok(m) = &by_markers {
+        let apart_um = (m.centre_mm[0] - c[0]).hypot(m.centre_mm[1] - c[1]) * 1e3;
+        if apart_um > params.max_line_residual_um {
+            return by_markers;
+        }
+    }
+    let agreeing: Vec<f64> = lines
+        .iter()
+        .map(|l| line_badness_um(l, c))
+        .filter(|&d| d <= params.max_line_residual_um)
+        .collect();
+    if agreeing.len() < params.min_cavity_markers {
+        return by_markers;
+    }
+    let ss: f64 = agreeing.iter().map(|d| d * d).sum();
+    Ok(HolderCentre {
+        centre_mm: c,
+        markers_used: agreeing.len(),
+        rms_um: (ss / agreeing.len() as f64).sqrt(),
+        from_cavity: true,
+    })
+}
