@@ -26,12 +26,24 @@ pub struct CavitySighting {
     pub arc_fraction: f64,
 }
 
+/// Gray level of the resin in the 8-bit [`resin_ratio`] image the cavity is searched in when
+/// the mosaic's own levels fail.
+///
+/// [`resin_ratio`]: super::resin_ratio
+const RESIN_LEVEL: f64 = 200.0;
+
 /// The cavity's rim in the mosaic: [`locate_cavity_in_gray`] (the region at or below Otsu's
-/// level whose border fits a circle of `cavity_diameter_um` within 15 %), the border counted
-/// only where the mosaic has tiles (the rest filled with the resin's level), and kept when at
-/// least `min_cavity_arc` of the circumference was fitted.
+/// level whose border fits a circle of `cavity_diameter_um` within 15 %) on the mosaic's gray
+/// levels (outside it filled with the resin's brightest), then, when none fits, on its
+/// [`resin_ratio`] `ratio` (where the light's vignetting, darkening outer tiles that nothing
+/// overlaps, joined the cavity's wall; the ratio's own fit is rougher, 15–20 µm RMS against
+/// 5–10). The border counts only where the mosaic has tiles; the circle is kept when at least
+/// `min_cavity_arc` of its circumference was fitted.
+///
+/// [`resin_ratio`]: super::resin_ratio
 pub fn find_cavity(
     mosaic: &Mosaic,
+    ratio: &Mat,
     params: &HolderParams,
 ) -> Result<Option<CavitySighting>, VisionError> {
     let mut gray = mosaic.to_gray8()?;
@@ -52,14 +64,20 @@ pub fn find_cavity(
         diameter_tolerance: 0.15,
         min_border_px: (params.min_cavity_arc * circumference_px).ceil() as usize,
     };
-    Ok(
-        locate_cavity_in_gray(&gray, &seen, &gel)?.map(|c| CavitySighting {
-            centre_mm: mosaic.stage_mm_from_px(c.centre_px),
-            radius_um: c.radius_px * mosaic.um_per_px,
-            rms_um: c.rms_px * mosaic.um_per_px,
-            arc_fraction: (c.border_px as f64 / circumference_px).min(1.0),
-        }),
-    )
+    let mut found = locate_cavity_in_gray(&gray, &seen, &gel)?;
+    if found.is_none() {
+        let mut levels = Mat::default();
+        ratio
+            .convert_to(&mut levels, core::CV_8U, RESIN_LEVEL, 0.0)
+            .op(OP)?;
+        found = locate_cavity_in_gray(&levels, &seen, &gel)?;
+    }
+    Ok(found.map(|c| CavitySighting {
+        centre_mm: mosaic.stage_mm_from_px(c.centre_px),
+        radius_um: c.radius_px * mosaic.um_per_px,
+        rms_um: c.rms_px * mosaic.um_per_px,
+        arc_fraction: (c.border_px as f64 / circumference_px).min(1.0),
+    }))
 }
 
 /// The centre with the cavity in view: the cavity's centre when at least `min_cavity_markers`

@@ -162,16 +162,17 @@ pub struct FoundMarker {
     pub line: OrthogonalLine,
 }
 
-/// The markers of the mosaic (seed 000 III-C): regions darker than `marker_ratio` of the local
-/// resin level (a grey closing wider than the marker), cleaned of its perforations; outer
+/// The markers of the mosaic (seed 000 III-C): regions where its [`resin_ratio`] `ratio` is
+/// below `marker_ratio`, cleaned of their perforations and redrawn at half their depth; outer
 /// contours of about the template's area lying wholly inside the mosaic; accepted when the
 /// dissimilarity of eq. 9 is below τ; IoU NMS over their bounding boxes, most similar first.
 pub fn find_markers(
     mosaic: &Mosaic,
+    ratio: &Mat,
     template: &MarkerTemplate,
     params: &HolderParams,
 ) -> Result<Vec<FoundMarker>, VisionError> {
-    let (mask, ratio) = marker_mask(mosaic, params)?;
+    let mask = marker_mask(ratio, params)?;
     let mut inside = Mat::default();
     let k3 = imgproc::get_structuring_element_def(imgproc::MORPH_RECT, Size::new(7, 7)).op(OP)?;
     imgproc::erode_def(&mosaic.valid, &mut inside, &k3).op(OP)?;
@@ -191,7 +192,7 @@ pub fn find_markers(
         if !in_range(&m) {
             continue;
         }
-        let (c, m) = match at_half_depth(&ratio, &c, params)? {
+        let (c, m) = match at_half_depth(ratio, &c, params)? {
             Some(r) => {
                 let rm = imgproc::moments(&r, false).op(OP)?;
                 if in_range(&rm) { (r, rm) } else { (c, m) }
@@ -243,10 +244,10 @@ fn iou(a: Rect, b: Rect) -> f64 {
     if u > 0.0 { i / u } else { 0.0 }
 }
 
-/// 255 where the mosaic is darker than `marker_ratio` of its grey closing (the resin level with
-/// the markers filled in), inside the mosaic (outside counts as resin); and the ratio of the
-/// mosaic to that closing (32-bit float, 1 on the resin).
-fn marker_mask(mosaic: &Mosaic, params: &HolderParams) -> Result<(Mat, Mat), VisionError> {
+/// The mosaic over its grey closing wider than a marker (the resin level with the markers
+/// filled in; outside the mosaic counts as resin): 1 on the resin, below it on the markers and
+/// the cavity's wall, whatever the light's vignetting and the resin's contrast (32-bit float).
+pub fn resin_ratio(mosaic: &Mosaic, params: &HolderParams) -> Result<Mat, VisionError> {
     let img = &mosaic.image;
     let mut filled = img.clone();
     let mut outside = Mat::default();
@@ -264,9 +265,14 @@ fn marker_mask(mosaic: &Mosaic, params: &HolderParams) -> Result<(Mat, Mat), Vis
     core::max(&resin, &Scalar::all(1.0), &mut floor).op(OP)?;
     let mut ratio = Mat::default();
     core::divide2(&filled, &floor, &mut ratio, 1.0, -1).op(OP)?;
+    Ok(ratio)
+}
+
+/// 255 where the [`resin_ratio`] is below `marker_ratio`, after [`pore_smoothing`].
+fn marker_mask(ratio: &Mat, params: &HolderParams) -> Result<Mat, VisionError> {
     let mut dark = Mat::default();
     imgproc::threshold(
-        &ratio,
+        ratio,
         &mut dark,
         params.marker_ratio,
         255.0,
@@ -275,7 +281,7 @@ fn marker_mask(mosaic: &Mosaic, params: &HolderParams) -> Result<(Mat, Mat), Vis
     .op(OP)?;
     let mut dark8 = Mat::default();
     dark.convert_to(&mut dark8, core::CV_8U, 1.0, 0.0).op(OP)?;
-    Ok((pore_smoothing(&dark8, params)?, ratio))
+    pore_smoothing(&dark8, params)
 }
 
 /// The marker's contour redrawn at half its depth: the ratio image around `contour`

@@ -37,7 +37,7 @@ use opencv::core::Mat;
 
 pub use cavity::{CavitySighting, centre_with_cavity, find_cavity};
 pub use centre::{HolderCentre, OrthogonalLine, locate_centre};
-pub use markers::{FoundMarker, MarkerTemplate, find_markers};
+pub use markers::{FoundMarker, MarkerTemplate, find_markers, resin_ratio};
 pub use stitch::{Mosaic, PairResidual, Tile, TilePlacement, stitch_tiles};
 
 const OP: &str = "holder centre (seed 000 III-C)";
@@ -106,8 +106,8 @@ impl Default for HolderParams {
             min_markers: 3,
             max_centre_rms_um: 40.0,
             cavity_diameter_um: 7_000.0,
-            min_cavity_arc: 0.5,
-            min_cavity_markers: 2,
+            min_cavity_arc: 0.35,
+            min_cavity_markers: 1,
         }
     }
 }
@@ -177,8 +177,9 @@ pub fn locate_holder(
     params.check()?;
     let mosaic = stitch_tiles(tiles, um_per_px, params)?;
     let template = MarkerTemplate::new(params)?;
-    let markers = find_markers(&mosaic, &template, params)?;
-    let cavity = find_cavity(&mosaic, params)?;
+    let ratio = resin_ratio(&mosaic, params)?;
+    let markers = find_markers(&mosaic, &ratio, &template, params)?;
+    let cavity = find_cavity(&mosaic, &ratio, params)?;
     let lines: Vec<&OrthogonalLine> = markers.iter().map(|m| &m.line).collect();
     let centre = centre_with_cavity(
         &lines,
