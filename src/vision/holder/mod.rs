@@ -1,7 +1,9 @@
 //! Marker-aided centering of seed 000 III-C: the 5 × 5 grid of stereoscope tiles stitched into
 //! one mosaic (eq. 5–7, [`stitch`]), the hybrid cross-and-circle markers found in it by Hu
 //! moments against the rotated template (eq. 8–9, [`markers`]), and the holder centre as the
-//! least-squares meet of each marker's orthogonal line (Algorithm 1, eq. 10, [`centre`]).
+//! least-squares meet of each marker's orthogonal line (Algorithm 1, eq. 10, [`centre`]), or
+//! the central cavity's circle where its rim is in view and the markers' lines pass it
+//! ([`cavity`], our step beyond the seed).
 //!
 //! Frames: a tile's `center_mm` is where its image centre lies in the stage's frame (a frame
 //! fixed to the holder), with image +x along stage +x and image +y along stage +y; the mosaic
@@ -88,8 +90,8 @@ impl Default for HolderParams {
     /// corrections up to 300 µm, response ≥ 0.05, lines within 250 µm, at least 3 markers,
     /// lines at most 40 µm RMS from the centre (good scans: ≤ 26 µm on the stereoscope
     /// renderer, ≤ 33 µm on the other generator, seeds 0–39; the three of those that were
-    /// 105–377 µm off had 52–67 µm); the 7 mm cavity (II-C) when at least half its rim is in
-    /// view and 2 markers' lines pass it.
+    /// 105–377 µm off had 52–67 µm); the 7 mm cavity (II-C) when at least 35 % of its rim is
+    /// in view and a marker's line passes it.
     fn default() -> Self {
         Self {
             analysis_um_per_px: 20.0,

@@ -52,14 +52,19 @@ fn line_through(p: [f64; 2], towards: [f64; 2]) -> FoundMarker {
     }
 }
 
+/// Markers at four places around the holder whose lines all pass through `c`.
+fn four_markers_towards(c: [f64; 2]) -> Vec<FoundMarker> {
+    [[14.0, -2.0], [1.5, 11.0], [-8.0, 7.0], [10.0, 8.0]]
+        .into_iter()
+        .map(|p| line_through(p, c))
+        .collect()
+}
+
 #[test]
 fn eq_10_meets_exact_lines_and_drops_a_wrong_one() {
     let params = HolderParams::default();
     let c = [1.5, -2.0];
-    let mut markers: Vec<FoundMarker> = [[14.0, -2.0], [1.5, 11.0], [-8.0, 7.0], [10.0, 8.0]]
-        .into_iter()
-        .map(|p| line_through(p, c))
-        .collect();
+    let mut markers = four_markers_towards(c);
     let found = locate_centre(&markers, &params).unwrap();
     assert!((found.centre_mm[0] - c[0]).abs() < 1e-9 && (found.centre_mm[1] - c[1]).abs() < 1e-9);
     assert_eq!(found.markers_used, 4);
@@ -88,10 +93,7 @@ fn eq_10_meets_exact_lines_and_drops_a_wrong_one() {
 fn one_misread_marker_among_agreeing_ones_is_dropped_and_disagreeing_lines_are_refused() {
     let params = HolderParams::default();
     let c = [1.5, -2.0];
-    let mut markers: Vec<FoundMarker> = [[14.0, -2.0], [1.5, 11.0], [-8.0, 7.0], [10.0, 8.0]]
-        .into_iter()
-        .map(|p| line_through(p, c))
-        .collect();
+    let mut markers = four_markers_towards(c);
     // A line 150 µm off: within `max_line_residual_um`, but it alone spoils the RMS.
     markers.push(line_through([-9.0, -9.0], [c[0] + 0.15, c[1] - 0.15]));
     let found = locate_centre(&markers, &params).unwrap();
@@ -147,10 +149,7 @@ fn the_cavity_is_the_centre_where_the_markers_lines_pass_it() {
     );
     assert!(none.is_err(), "{none:?}");
     // Where the markers alone give a centre 400 µm from the cavity's, theirs is kept.
-    let four: Vec<FoundMarker> = [[14.0, -2.0], [1.5, 11.0], [-8.0, 7.0], [10.0, 8.0]]
-        .into_iter()
-        .map(|p| line_through(p, [c[0] + 0.4, c[1] + 0.4]))
-        .collect();
+    let four = four_markers_towards([c[0] + 0.4, c[1] + 0.4]);
     let four_lines = lines(&four);
     let kept = centre_with_cavity(
         &refs(&four_lines),
