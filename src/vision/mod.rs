@@ -10,6 +10,7 @@
 //! - [`contact`]: the pipette touching the gel, by frame difference (seed 000 III-D).
 //! - [`gel`]: the agarose gel in the holder's cavity, seed 000 III-D.
 //! - [`pipette_tip`]: the glass pipette's tip in the stereoscope image, seed 000 III-D.
+//! - [`phase_correlation`]: image sizes at which OpenCV's phase correlation is unbiased.
 //! - [`error`]: [`VisionError`], the one error type of the vision pipelines.
 
 pub mod contact;
@@ -19,6 +20,7 @@ pub mod gel;
 pub mod holder;
 pub mod holder_edge;
 pub mod needle_tip;
+pub mod phase_correlation;
 pub mod pipette_tip;
 pub mod pose;
 pub mod zebrafish;

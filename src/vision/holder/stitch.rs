@@ -6,6 +6,7 @@
 
 use super::{HolderParams, OP, gray_f32};
 use crate::vision::error::{CvContext, VisionError};
+use crate::vision::phase_correlation::unbiased_size;
 use opencv::core::{self, Mat, Rect, Scalar, Size};
 use opencv::imgproc;
 use opencv::prelude::*;
@@ -307,7 +308,7 @@ fn register_pair(
     if ow < MIN_OVERLAP_PX || oh < MIN_OVERLAP_PX {
         return Ok((d0, pair));
     }
-    let (ew, eh) = (even_dft_size(ow)?, even_dft_size(oh)?);
+    let (ew, eh) = (unbiased_size(ow).op(OP)?, unbiased_size(oh).op(OP)?);
     let inset = [(ow - ew) / 2, (oh - eh) / 2];
     let ra = Rect::new(di[0].max(0) + inset[0], di[1].max(0) + inset[1], ew, eh);
     let rb = Rect::new(
@@ -339,22 +340,6 @@ fn register_pair(
         [d[0] - f64::from(di[0]), d[1] - f64::from(di[1])],
     )?);
     Ok((d, pair))
-}
-
-/// The largest size up to `n` that is even and its own optimal DFT size. OpenCV 4.6's
-/// `phaseCorrelate` pads to the optimal DFT size, and where that is odd it reports half a pixel
-/// of shift between identical images (measured: a 221 or 222 px wide overlap, padded to 225,
-/// gives 0.5 px; chained over a serpentine of 24 pairs, that put the other generator's mosaics
-/// 100 µm out at the ends).
-fn even_dft_size(n: i32) -> Result<i32, VisionError> {
-    let mut m = n;
-    while m > 2 {
-        if m % 2 == 0 && core::get_optimal_dft_size(m).op(OP)? == m {
-            return Ok(m);
-        }
-        m -= 1;
-    }
-    Ok(n)
 }
 
 /// `img` minus its Gaussian blur of [`HIGH_PASS_SIGMA_PX`]: the light's vignetting and
@@ -480,8 +465,6 @@ mod tests {
 
     #[test]
     fn a_tile_registers_on_itself_with_no_correction_whatever_the_overlap_width() {
-        assert_eq!(even_dft_size(221).unwrap(), 216);
-        assert_eq!(even_dft_size(250).unwrap(), 250);
         let params = HolderParams::default();
         for width in [221, 222, 250, 301] {
             let mut noise =

@@ -9,9 +9,11 @@
 //! many high-frequency bins. Shrinking the frame by [`DOWNSAMPLE`] with area averaging drops those
 //! high-frequency bins altogether, leaving the bins where the dish's texture dominates;
 //! subtracting a heavy blur flattens the illumination and a Hanning window stops the frame edges
-//! from voting.
+//! from voting. The shrunk size is one at which OpenCV's phase correlation has no half-pixel bias
+//! ([`unbiased_size`]: a 2448 px wide frame is shrunk to 600, not 612, px).
 
 use super::error::{CalibrationError, vision};
+use crate::vision::phase_correlation::unbiased_size;
 use opencv::core::{self, Mat, Size};
 use opencv::imgproc;
 use opencv::prelude::*;
@@ -43,7 +45,11 @@ impl ShiftMeter {
     /// A meter for frames like `frame` (same size and type).
     pub fn new(frame: &Mat) -> Result<Self, CalibrationError> {
         let full = frame.size().map_err(vision("read the frame size"))?;
-        let small = Size::new(full.width / DOWNSAMPLE, full.height / DOWNSAMPLE);
+        let unbiased = |n: i32| unbiased_size(n).map_err(vision("choose the correlation size"));
+        let small = Size::new(
+            unbiased(full.width / DOWNSAMPLE)?,
+            unbiased(full.height / DOWNSAMPLE)?,
+        );
         if small.width < 16 || small.height < 16 {
             return Err(CalibrationError::FrameTooSmall {
                 width: full.width,
@@ -136,18 +142,32 @@ mod tests {
     /// A textured 640 × 512 BGR frame: smoothed random blobs, cut from a larger field at
     /// (`dx`, `dy`), under a fixed vignetting gain.
     fn frame(dx: i32, dy: i32) -> Mat {
+        frame_of(640, 512, dx, dy)
+    }
+
+    /// [`frame`] at `width` × `height`.
+    fn frame_of(width: i32, height: i32, dx: i32, dy: i32) -> Mat {
         core::set_rng_seed(7).unwrap();
-        let mut field =
-            Mat::new_rows_cols_with_default(700, 800, core::CV_32FC1, Scalar::all(0.0)).unwrap();
+        let mut field = Mat::new_rows_cols_with_default(
+            height + 188,
+            width + 160,
+            core::CV_32FC1,
+            Scalar::all(0.0),
+        )
+        .unwrap();
         core::randn(&mut field, &Scalar::all(128.0), &Scalar::all(60.0)).unwrap();
         let mut smooth = Mat::default();
         imgproc::gaussian_blur_def(&field, &mut smooth, Size::new(0, 0), 3.0).unwrap();
-        let cut = smooth.roi(Rect::new(60 + dx, 60 + dy, 640, 512)).unwrap();
+        let cut = smooth
+            .roi(Rect::new(60 + dx, 60 + dy, width, height))
+            .unwrap();
         let mut gain =
-            Mat::new_rows_cols_with_default(512, 640, core::CV_32FC1, Scalar::all(0.0)).unwrap();
-        for v in 0..512 {
-            for u in 0..640 {
-                let r2 = ((u - 320) as f32 / 320.0).powi(2) + ((v - 256) as f32 / 256.0).powi(2);
+            Mat::new_rows_cols_with_default(height, width, core::CV_32FC1, Scalar::all(0.0))
+                .unwrap();
+        let (cu, cv) = (width as f32 / 2.0, height as f32 / 2.0);
+        for v in 0..height {
+            for u in 0..width {
+                let r2 = ((u as f32 - cu) / cu).powi(2) + ((v as f32 - cv) / cv).powi(2);
                 *gain.at_2d_mut::<f32>(v, u).unwrap() = 1.0 - 0.3 * r2;
             }
         }
@@ -174,6 +194,22 @@ mod tests {
         assert!((s.shift_px[0] + 40.0).abs() < 0.5, "{s:?}");
         assert!((s.shift_px[1] - 24.0).abs() < 0.5, "{s:?}");
         assert!(s.response > 0.5, "{s:?}");
+    }
+
+    /// A 972 px wide frame shrinks to 243 px, which OpenCV's DFT takes as it is (3⁵, odd): the
+    /// correlation would report 0.5 shrunk px (2 frame px) between identical frames.
+    #[test]
+    fn a_frame_whose_shrunk_width_is_odd_shows_no_shift_against_itself() {
+        let base = frame_of(972, 512, 0, 0);
+        let moved = frame_of(972, 512, 12, 0);
+        let meter = ShiftMeter::new(&base).unwrap();
+        let prepared = meter.prepare(&base).unwrap();
+        let same = meter.shift(&prepared, &prepared).unwrap();
+        assert!(same.shift_px[0].abs() < 0.05, "{same:?}");
+        let s = meter
+            .shift(&prepared, &meter.prepare(&moved).unwrap())
+            .unwrap();
+        assert!((s.shift_px[0] + 12.0).abs() < 0.5, "{s:?}");
     }
 
     #[test]
