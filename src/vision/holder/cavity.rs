@@ -38,7 +38,7 @@ const RESIN_LEVEL: f64 = 200.0;
 /// [`resin_ratio`] `ratio` (where the light's vignetting, darkening outer tiles that nothing
 /// overlaps, joined the cavity's wall; the ratio's own fit is rougher, 15–20 µm RMS against
 /// 5–10). The border counts only where the mosaic has tiles; the circle is kept when at least
-/// `min_cavity_arc` of its circumference was fitted.
+/// `min_cavity_arc` of its circumference was fitted, within `max_cavity_rms_um` RMS.
 ///
 /// [`resin_ratio`]: super::resin_ratio
 pub fn find_cavity(
@@ -72,12 +72,14 @@ pub fn find_cavity(
             .op(OP)?;
         found = locate_cavity_in_gray(&levels, &seen, &gel)?;
     }
-    Ok(found.map(|c| CavitySighting {
-        centre_mm: mosaic.stage_mm_from_px(c.centre_px),
-        radius_um: c.radius_px * mosaic.um_per_px,
-        rms_um: c.rms_px * mosaic.um_per_px,
-        arc_fraction: (c.border_px as f64 / circumference_px).min(1.0),
-    }))
+    Ok(found
+        .map(|c| CavitySighting {
+            centre_mm: mosaic.stage_mm_from_px(c.centre_px),
+            radius_um: c.radius_px * mosaic.um_per_px,
+            rms_um: c.rms_px * mosaic.um_per_px,
+            arc_fraction: (c.border_px as f64 / circumference_px).min(1.0),
+        })
+        .filter(|c| c.rms_um <= params.max_cavity_rms_um))
 }
 
 /// The centre with the cavity in view: the cavity's centre when at least `min_cavity_markers`

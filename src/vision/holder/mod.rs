@@ -82,6 +82,10 @@ pub struct HolderParams {
     pub min_cavity_arc: f64,
     /// Fewest markers whose lines must pass the cavity's centre for it to be the holder's.
     pub min_cavity_markers: usize,
+    /// Largest RMS distance of the cavity's border from its circle, µm: a rougher fit has
+    /// taken in something else (a dark strip of vignetting at the mosaic's edge) and is not
+    /// trusted.
+    pub max_cavity_rms_um: f64,
 }
 
 impl Default for HolderParams {
@@ -91,7 +95,7 @@ impl Default for HolderParams {
     /// lines at most 40 µm RMS from the centre (good scans: ≤ 26 µm on the stereoscope
     /// renderer, ≤ 33 µm on the other generator, seeds 0–39; the three of those that were
     /// 105–377 µm off had 52–67 µm); the 7 mm cavity (II-C) when at least 35 % of its rim is
-    /// in view and a marker's line passes it.
+    /// in view, fitted within 30 µm RMS (good fits: 5–17 µm), and a marker's line passes it.
     fn default() -> Self {
         Self {
             analysis_um_per_px: 20.0,
@@ -110,6 +114,7 @@ impl Default for HolderParams {
             cavity_diameter_um: 7_000.0,
             min_cavity_arc: 0.35,
             min_cavity_markers: 1,
+            max_cavity_rms_um: 30.0,
         }
     }
 }
@@ -132,6 +137,7 @@ impl HolderParams {
             && self.min_markers >= 2
             && self.min_cavity_markers >= 1
             && self.cavity_diameter_um > 0.0
+            && self.max_cavity_rms_um > 0.0
             && (0.0..=1.0).contains(&self.min_cavity_arc)
             && [
                 self.analysis_um_per_px,
@@ -141,6 +147,7 @@ impl HolderParams {
                 self.max_line_residual_um,
                 self.max_centre_rms_um,
                 self.cavity_diameter_um,
+                self.max_cavity_rms_um,
             ]
             .iter()
             .all(|v| v.is_finite() && *v < 1e6);

@@ -238,3 +238,25 @@ fn bad_tiles_and_parameters_are_named_errors() {
     let err = locate_holder(&scan.tiles, scan.um_per_px, &params).unwrap_err();
     assert!(err.to_string().contains("tile (0, 3)"), "{err}");
 }
+
+#[test]
+fn a_rough_cavity_fit_is_not_trusted() {
+    let s = synth_scan(&SynthLook::random(4), 4).unwrap();
+    let params = HolderParams::default();
+    let found = locate_holder(&s.tiles, s.um_per_px, &params).unwrap();
+    let cavity = found.cavity.expect("the cavity is in view on this scan");
+    assert!(cavity.rms_um <= params.max_cavity_rms_um, "{cavity:?}");
+    let strict = HolderParams {
+        max_cavity_rms_um: 0.5 * cavity.rms_um,
+        ..params
+    };
+    let refused = locate_holder(&s.tiles, s.um_per_px, &strict).unwrap();
+    assert!(refused.cavity.is_none(), "{:?}", refused.cavity);
+    assert!(
+        refused
+            .centre
+            .as_ref()
+            .is_err_and(|e| e.contains("markers"))
+            || refused.centre.as_ref().is_ok_and(|c| !c.from_cavity)
+    );
+}
