@@ -9,7 +9,7 @@ use super::stitch::Mosaic;
 use super::{HolderParams, OP};
 use crate::vision::error::{CvContext, VisionError};
 use crate::vision::gel::{GelParams, locate_cavity_in_gray};
-use opencv::core::{self, Mat, Scalar, Size};
+use opencv::core::{self, Mat, Size};
 use opencv::imgproc;
 use opencv::prelude::*;
 
@@ -46,12 +46,11 @@ pub fn find_cavity(
     ratio: &Mat,
     params: &HolderParams,
 ) -> Result<Option<CavitySighting>, VisionError> {
-    let mut gray = mosaic.to_gray8()?;
-    let mut outside = Mat::default();
-    core::bitwise_not_def(&mosaic.valid, &mut outside).op(OP)?;
-    let mut resin = 0.0;
-    core::min_max_loc(&gray, None, Some(&mut resin), None, None, &mosaic.valid).op(OP)?;
-    gray.set_to(&Scalar::all(resin), &outside).op(OP)?;
+    let mut gray = Mat::default();
+    mosaic
+        .outside_as_resin()?
+        .convert_to(&mut gray, core::CV_8U, 1.0, 0.0)
+        .op(OP)?;
     let mut seen = Mat::default();
     let margin =
         imgproc::get_structuring_element_def(imgproc::MORPH_RECT, Size::new(9, 9)).op(OP)?;

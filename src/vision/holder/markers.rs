@@ -248,13 +248,7 @@ fn iou(a: Rect, b: Rect) -> f64 {
 /// filled in; outside the mosaic counts as resin): 1 on the resin, below it on the markers and
 /// the cavity's wall, whatever the light's vignetting and the resin's contrast (32-bit float).
 pub fn resin_ratio(mosaic: &Mosaic, params: &HolderParams) -> Result<Mat, VisionError> {
-    let img = &mosaic.image;
-    let mut filled = img.clone();
-    let mut outside = Mat::default();
-    core::bitwise_not_def(&mosaic.valid, &mut outside).op(OP)?;
-    let mut top = 0.0;
-    core::min_max_loc(img, None, Some(&mut top), None, None, &mosaic.valid).op(OP)?;
-    filled.set_to(&Scalar::all(top), &outside).op(OP)?;
+    let filled = mosaic.outside_as_resin()?;
     let reach_um = 2.0 * params.circle_radius_um + params.cross_width_um;
     let k = odd((reach_um / params.analysis_um_per_px).ceil() as i32);
     let kernel =

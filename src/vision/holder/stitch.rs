@@ -93,6 +93,18 @@ impl Mosaic {
         ]
     }
 
+    /// The mosaic with every pixel outside the tiles set to the brightest inside them (the
+    /// resin), so nothing beyond the mosaic's edge reads as a dark marker or cavity wall.
+    pub fn outside_as_resin(&self) -> Result<Mat, VisionError> {
+        let mut filled = self.image.clone();
+        let mut outside = Mat::default();
+        core::bitwise_not_def(&self.valid, &mut outside).op(OP)?;
+        let mut top = 0.0;
+        core::min_max_loc(&self.image, None, Some(&mut top), None, None, &self.valid).op(OP)?;
+        filled.set_to(&Scalar::all(top), &outside).op(OP)?;
+        Ok(filled)
+    }
+
     /// The mosaic as 8-bit gray, for display and files.
     pub fn to_gray8(&self) -> Result<Mat, VisionError> {
         let mut out = Mat::default();
